@@ -23,6 +23,20 @@ their jittered time stamps, dropped frames missing) and read back onto the 100 H
 base with ``scenarios.sources.read_log`` (short gaps bridged, as ``roadclass analyze``
 does).
 
+What the estimator knows of the vehicle (``run(..., vehicle_knowledge=)``)
+------------------------------------------------------------------------
+``"nominal"`` (default) -- the design ``VehicleParams`` above.  ``"calibrated"`` -- what
+``estimators.calibrate.calibrate`` fits (the payload from the sag of the travel sensors)
+from a *different* ride of the same world: the full ``[ramp]`` track (also under
+``quick``) of a tuning seed (``calibration_seed``, default the first of
+``tuning_seeds``; a validation seed is refused), starting from the catalogue bike's
+nominal vehicle and springs (``estimators.calibrate.catalogue_nominal``: its manual's
+sag, travel and progression), the travel mode (absolute or about the equilibrium) as
+the world's sensors.  ``"oracle"`` -- the twin's own loaded vehicle (the payload known
+exactly; a diagnostic bound, not what a user has).  ``profile_options`` may give
+``contact_length = "vehicle"``: the tyre contact length of the vehicle the estimator
+uses (``estimators.profile.tyre_contact_length``; a payload lengthens the patch).
+
 Tracks
 ------
 ``"ramp"`` -- the paper's A-H track (Sec. 6.3, Fig. 13): the road of
@@ -53,12 +67,13 @@ from pathlib import Path
 
 import numpy as np
 
-from roadclass.estimators.profile import VARIANTS, SENSOR_OUTPUTS
+from roadclass.estimators.calibrate import calibrate, catalogue_nominal
+from roadclass.estimators.profile import VARIANTS, SENSOR_OUTPUTS, tyre_contact_length
 from roadclass.models import iso8608
 from roadclass.models.road import build_track
 from roadclass.models.simulate import constant_speed, paper_ramp
 from roadclass.models.twin.params import EFFECTS, TwinParams
-from roadclass.models.twin.simulate import simulate_twin
+from roadclass.models.twin.simulate import TwinModel, simulate_twin
 from roadclass.models.twin.vehicles import PAYLOADS, VEHICLES
 from roadclass.models.vehicle import FullVehicleModel
 from roadclass.scenarios.progress import progress as _progress
@@ -67,7 +82,8 @@ from roadclass.scenarios.validation import profile_runner
 from roadclass.scenarios.validation.metrics import CONFUSION_AXES, class_scores
 
 __all__ = ["RealisticScenario", "RealisticValidation", "TRACKS", "RAMP_KEYS", "WORLD_IDEAL", "WORLD_ALL",
-           "world_params", "catalogue", "twin_ride", "ramp_rides", "constant_rides", "score_rows", "run"]
+           "VEHICLE_KNOWLEDGE", "world_params", "catalogue", "twin_ride", "ramp_rides", "constant_rides",
+           "score_rows", "estimator_vehicle", "run"]
 
 #: Tracks of the family.
 TRACKS: tuple[str, ...] = ("ramp", "constant")
@@ -78,6 +94,8 @@ RAMP_KEYS: tuple[str, ...] = ("classes", "duration_s", "v_start", "v_max", "gene
 #: World names besides the effects.
 WORLD_IDEAL, WORLD_ALL = "ideal", "all"
 _CONSTANT_KEYS = ("duration_s", "settle_s", "speeds")
+#: What the estimator may know of the vehicle (``run(..., vehicle_knowledge=)``, module docstring).
+VEHICLE_KNOWLEDGE: tuple[str, ...] = ("nominal", "calibrated", "oracle")
 #: Margin of road beyond the last front-wheel position of a constant-speed ride [s of
 #: driving] (the twin's anti-alias filter looks ahead a fraction of a second) plus [m].
 _ROAD_MARGIN = (1.0, 5.0)
@@ -427,6 +445,12 @@ class RealisticValidation:
         world -> track -> twin diagnostics (lift-off share, frames, travel), averaged
         (lift-off, frames summed, travel the maximum).
     timing : dict
+    vehicle_knowledge : str
+        ``VEHICLE_KNOWLEDGE``: what the estimator knew of the vehicle.
+    calibration : dict
+        world -> the estimator's vehicle (``vehicle``) and, for ``"calibrated"``, the
+        calibration ride (``seed``) and ``CalibrationResult.to_dict()`` (``fit``);
+        empty for ``"nominal"``.
     """
 
     scenario: RealisticScenario
@@ -434,6 +458,8 @@ class RealisticValidation:
     rows: list
     diagnostics: dict
     timing: dict
+    vehicle_knowledge: str = "nominal"
+    calibration: dict = field(default_factory=dict)
 
     def row(self, world: str, track: str, variant: str, sensor_set: str) -> dict:
         """The row of one cell (KeyError if it was not run)."""
@@ -448,11 +474,15 @@ class RealisticValidation:
                 "confusion_axes": CONFUSION_AXES, "worlds": self.scenario.worlds(),
                 "tracks": list(self.scenario.tracks), "variants": list(self.scenario.variants),
                 "sensor_sets": {k: list(v) for k, v in self.scenario.sensor_sets.items()},
-                "rows": self.rows, "diagnostics": self.diagnostics, "timing": self.timing}
+                "rows": self.rows, "diagnostics": self.diagnostics, "timing": self.timing,
+                **({} if self.vehicle_knowledge == "nominal" else
+                   {"vehicle_knowledge": self.vehicle_knowledge, "calibration": self.calibration})}
 
     def summary(self) -> str:
         scn = self.scenario
-        lines = [f"scenario {scn.name}: vehicle {scn.vehicle!r} (estimator: its nominal VehicleParams), "
+        knows = {"nominal": "its nominal VehicleParams", "oracle": "the twin's loaded vehicle (oracle)",
+                 "calibrated": "VehicleParams calibrated from a tuning ride per world"}[self.vehicle_knowledge]
+        lines = [f"scenario {scn.name}: vehicle {scn.vehicle!r} (estimator: {knows}), "
                  f"payload of the payload effect {scn.payload!r}, seeds {self.seeds}, buffer_s = {scn.buffer_s:g} s",
                  "cell: accuracy % of classified buffers (n, share of distance classified, bias [classes], "
                  "errors of 2+ classes)"]
@@ -485,6 +515,13 @@ class RealisticValidation:
                 f"{t}: unloaded {100 * d['lift_off_share']['front']:.1f}/{100 * d['lift_off_share']['rear']:.1f} %, "
                 f"max travel {1e3 * d['max_travel_m']['front']:.0f}/{1e3 * d['max_travel_m']['rear']:.0f} mm, "
                 f"lost {d['frames'] - d['frames_received']}" for t, d in per.items()))
+        for w, c in self.calibration.items():
+            v = c["vehicle"]
+            fit = c.get("fit")
+            extra = "" if fit is None else (f", payload {fit['payload_mass_kg']:+.1f} kg fitted from the ramp ride of "
+                                            f"seed {c['seed']}")
+            lines.append(f"  estimator's vehicle in {w}: m_s {v['m_s']:.1f} kg, b {v['b']:.3f} m, J_s {v['J_s']:.1f} "
+                         f"kg m^2, k_ft {v['k_ft']:.0f}, k_rr {v['k_rr']:.0f} N/m{extra}")
         lines.append(f"wall time {self.timing['total_s']:.1f} s")
         return "\n".join(lines)
 
@@ -501,12 +538,67 @@ def _pool_diag(diags: list) -> dict:
             "max_travel_m": {e: float(max(d["max_travel_m"][e] for d in diags)) for e in ("front", "rear")}}
 
 
+def estimator_vehicle(scn: RealisticScenario, world: str, knowledge: str = "nominal",
+                      calibration_seed: int | None = None, workdir: Path | None = None,
+                      scored_seeds=()) -> tuple:
+    """The vehicle the estimator uses in ``world`` (module docstring): (VehicleParams,
+    dict of what it is).
+
+    Parameters
+    ----------
+    scn : RealisticScenario
+        The scenario (its full ``[ramp]`` track is the calibration ride, also for a
+        quick subset).
+    world : str
+        World name (:meth:`RealisticScenario.worlds`).
+    knowledge : str
+        ``VEHICLE_KNOWLEDGE``.
+    calibration_seed : int, optional
+        Seed of the calibration ride (default: the first tuning seed); must not be a
+        validation seed.
+    workdir : Path, optional
+        Folder for the calibration ride's temporary log (default: a temporary one).
+    scored_seeds : iterable of int
+        Seeds of the rides the estimator is scored on besides the scenario's
+        ``seeds``; the calibration seed must be none of them (a ride is never both
+        fitted and scored).
+    """
+    vehicle, base = catalogue(scn)
+    if knowledge not in VEHICLE_KNOWLEDGE:
+        raise ValueError(f"vehicle_knowledge: unknown {knowledge!r}; valid: {', '.join(VEHICLE_KNOWLEDGE)}")
+    if knowledge == "nominal":
+        return vehicle, {"vehicle": vehicle.to_dict()}
+    tp = world_params(world, base)
+    if knowledge == "oracle":
+        loaded = TwinModel(vehicle, tp).loaded
+        return loaded, {"vehicle": loaded.to_dict()}
+    if calibration_seed is None:
+        if not scn.tuning_seeds:
+            raise ValueError(f"scenario {scn.name!r}: vehicle_knowledge 'calibrated' needs tuning_seeds (or a "
+                             "calibration_seed) for the calibration ride")
+        calibration_seed = scn.tuning_seeds[0]
+    scored = sorted(set(scn.seeds) | set(scored_seeds))
+    if calibration_seed in scored:
+        raise ValueError(f"calibration_seed {calibration_seed} is a seed the estimator is scored on ({scored}); "
+                         f"calibrate on another ride (tuning_seeds: {list(scn.tuning_seeds)})")
+    if workdir is None:
+        with tempfile.TemporaryDirectory(prefix="roadclass-calibration-") as tmp:
+            return estimator_vehicle(scn, world, knowledge, calibration_seed, Path(tmp), scored_seeds)
+    road = profile_runner.profile_track(scn.ramp_scenario(), calibration_seed, vehicle.p)
+    (ride, _), = ramp_rides(scn, world, calibration_seed, road, Path(workdir))
+    nominal, springs = catalogue_nominal(scn.vehicle)
+    fit = calibrate(ride.signals, nominal, springs, absolute_travel=tp.sensors.absolute_travel,
+                    buffer_s=scn.buffer_s)
+    return fit.vehicle, {"vehicle": fit.vehicle.to_dict(), "seed": int(calibration_seed), "fit": fit.to_dict()}
+
+
 def _resolve(config) -> RealisticScenario:
     return config if isinstance(config, RealisticScenario) else RealisticScenario.from_config(config)
 
 
 def run(config, seeds=None, out=None, progress=True, *, quick=False, worlds=None,
-        profile_options: dict | None = None) -> RealisticValidation:
+        profile_options: dict | None = None, vehicle_knowledge: str = "nominal",
+        calibration_seed: int | None = None) -> RealisticValidation:
     """Run the realistic scenario family.
 
     Parameters
@@ -526,12 +618,19 @@ def run(config, seeds=None, out=None, progress=True, *, quick=False, worlds=None
     profile_options : dict, optional
         Further ``estimators.profile.ProfileParams`` fields for every cell (default
         none: each variant's defaults).  ``absolute_travel = "world"`` takes it from
-        the world's deflection sensors (what the user knows of their sensors).
+        the world's deflection sensors (what the user knows of their sensors);
+        ``contact_length = "vehicle"`` from the estimator's vehicle.
+    vehicle_knowledge : str
+        What the estimator knows of the vehicle (``VEHICLE_KNOWLEDGE``, module
+        docstring): ``"nominal"`` (default), ``"calibrated"`` or ``"oracle"``.
+    calibration_seed : int, optional
+        Seed of the calibration ride for ``"calibrated"`` (default the first tuning seed).
     """
     t_start = time.perf_counter()
-    scn = _resolve(config)
-    if quick:
-        scn = scn.quick_subset()
+    full = _resolve(config)
+    if vehicle_knowledge not in VEHICLE_KNOWLEDGE:
+        raise ValueError(f"vehicle_knowledge: unknown {vehicle_knowledge!r}; valid: {', '.join(VEHICLE_KNOWLEDGE)}")
+    scn = full.quick_subset() if quick else full
     seeds = list(seeds) if seeds else list(scn.seeds)
     names = scn.worlds()
     if worlds is not None:
@@ -540,13 +639,22 @@ def run(config, seeds=None, out=None, progress=True, *, quick=False, worlds=None
             raise ValueError(f"worlds: unknown {bad}; this scenario has {', '.join(names)}")
         names = [w for w in names if w in worlds]
     vehicle, _ = catalogue(scn)
-    model = FullVehicleModel(vehicle)  # what the user knows: the nominal bike
+    models, calibration = {}, {}  # world -> the estimator's model (the nominal bike by default)
     cells = {}  # (world, track, variant, set) -> list of score dicts
     diags = {}
     timing = {"simulate_s": 0.0, "log_s": 0.0, "score_s": 0.0}
     jobs = [(s, w, t) for s in seeds for t in scn.tracks for w in names]
     roads = {}
     with tempfile.TemporaryDirectory(prefix="roadclass-realistic-") as tmp:
+        t0 = time.perf_counter()
+        for world in names:
+            # the calibration ride: the full scenario's ramp (seed not a validation seed)
+            v_est, info = estimator_vehicle(full, world, vehicle_knowledge, calibration_seed, Path(tmp), seeds)
+            models[world] = FullVehicleModel(v_est)
+            if vehicle_knowledge != "nominal":
+                calibration[world] = info
+        if vehicle_knowledge != "nominal":
+            timing["calibrate_s"] = time.perf_counter() - t0
         for seed, world, track in _progress(jobs, scn.name, enabled=progress):
             if (seed, track) not in roads:
                 roads = {(seed, track): (profile_runner.profile_track(scn.ramp_scenario(), seed, vehicle.p) if track == "ramp"
@@ -560,8 +668,10 @@ def run(config, seeds=None, out=None, progress=True, *, quick=False, worlds=None
             t0 = time.perf_counter()
             opts = dict(profile_options or {})
             if opts.get("absolute_travel") == "world":
-                opts["absolute_travel"] = world_params(world, _catalogue(scn)[1]).sensors.absolute_travel
-            for (v, sname), rs in score_rows([r for r, _ in rides], scn, model, opts).items():
+                opts["absolute_travel"] = world_params(world, catalogue(scn)[1]).sensors.absolute_travel
+            if opts.get("contact_length") == "vehicle":
+                opts["contact_length"] = tyre_contact_length(models[world].params)
+            for (v, sname), rs in score_rows([r for r, _ in rides], scn, models[world], opts).items():
                 cells.setdefault((world, track, v, sname), []).extend(rs)
             timing["score_s"] += time.perf_counter() - t0
     rows = []
@@ -573,4 +683,4 @@ def run(config, seeds=None, out=None, progress=True, *, quick=False, worlds=None
                                  "sensors": list(chans), **pooled_scores(cells[(w, track, v, sname)])})
     diagnostics = {w: {t: _pool_diag(d) for t, d in per.items()} for w, per in diags.items()}
     timing["total_s"] = time.perf_counter() - t_start
-    return RealisticValidation(scn, seeds, rows, diagnostics, timing)
+    return RealisticValidation(scn, seeds, rows, diagnostics, timing, vehicle_knowledge, calibration)

@@ -1,0 +1,472 @@
+"""Calibration of the estimator's vehicle from a ride (issue 9 part 3, "adapting to the
+real vehicle"): the payload from the sag of the suspension travel sensors.
+
+The road profile estimator (``estimators.profile``) inverts the linear 4-DOF model of
+the paper (Sec. 5.3, Eq. 15-29; ``models.vehicle.VehicleParams``) of the *nominal* bike:
+its design load, a 75 kg rider.  A passenger or luggage adds sprung mass, moves the
+centre of gravity and adds pitch inertia; the springs, tuned for the design load, sag
+further.  :func:`calibrate` fits that from the deflection channels of a ride log
+(canonical channels, SI: ``time`` [s], ``speed`` [m/s], ``defl_front``,
+``defl_rear`` [m]) and returns the vehicle the estimator should use.
+
+Method
+------
+1. Buffers of ``buffer_s`` seconds; a buffer is used when every sample is finite, the
+   time steps are regular, the bike moves (mean speed >= ``v_min``) and hardly
+   accelerates (|dv/dt| from the buffer's speed, end to end, <= ``accel_max``; on a
+   real bike braking and accelerating shift load between the ends).  At standstill the
+   fork seals' Coulomb friction holds the suspension anywhere within +-F_c / k of its
+   equilibrium (40 N / 17 kN/m = 2.4 mm for the paper's bike), so a moving bike is
+   used: the road's vibration dithers the friction away.
+2. The static travel of each end is the median of the buffer means of the smoothest
+   ``smooth_share`` of the used buffers (smallest RMS travel rate).  Vibration shifts
+   the mean travel: a damper with more rebound than compression damping (2:1 on
+   motorcycles) packs the suspension down on rough roads, a progressive spring and the
+   top-out stop push the other way; on the smoothest buffers these shifts are small.
+   The shift between the smoothest and the next ``smooth_share`` of the buffers is
+   reported (``vibration_shift``) as an indicator of what is left.
+3. Spring law of each end (:class:`SpringSpec`, reduced to the wheel as the paper's
+   k_ft, k_rr of Table 2): the rate rises linearly with travel x (compression from full
+   extension), k(x) = k0 (1 + beta x), beta = (progression - 1) / travel, and equals the
+   nominal k at the nominal static travel s (the spring is tuned for the design load:
+   k0 = k / (1 + beta s)).  The load change from s to the fitted static travel x is
+   dW = k0 ((x - s) + beta (x^2 - s^2) / 2) [N]; a linear spring (progression 1) gives
+   dW = k (x - s).
+4. Payload: a point mass m = (dW_front + dW_rear) / g_n at x_p = p dW_front / (m g_n)
+   ahead of the rear axle (statics of the sprung mass on the two springs; the unsprung
+   masses and the tyres carry the same load as before plus the payload's, so they do
+   not enter the spring loads).  The fitted vehicle: m_s + m, the COG
+   b' = (m_s b + m x_p) / (m_s + m) and the pitch inertia by the parallel-axis theorem,
+   J' = J + m_s (b - b')^2 + m ((x_p - b')^2 + h^2), **assuming** the payload's own
+   centre of mass lies ``payload_height`` h above the sprung COG (default 0.3 m, a
+   seated passenger or a top case; the in-plane model has no COG height, and the sag
+   cannot tell it) and that the payload has no inertia of its own about its centre.
+   With a progressive spring the rates k_ft, k_rr become the local rates k(x) at the
+   fitted static travel (the linear model linearises about the loaded equilibrium).
+   A negative payload (a lighter rider than the design load) is allowed.
+
+What is not fitted: the tyre (its static deflection is not measured), the dampers and
+the unsprung masses stay nominal.  A joint fit of further parameters with the road
+(Whittle likelihood over many buffers) was left out; see the module's report in the
+issue.
+
+Uncertainty: the standard error of the median of the selected buffer means (1.2533
+sigma / sqrt(n)), propagated linearly through the spring laws.  Adjacent buffers are
+correlated and a sensor's calibration offset (0.5 mm on a potentiometer is 8.5 N, 0.9
+kg, at the paper's front rate) is not seen by it: treat it as a lower bound.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Mapping
+
+import numpy as np
+
+from roadclass.models.checks import positive_fields
+from roadclass.models.constants import G_N
+from roadclass.models.vehicle import VehicleParams
+
+__all__ = ["SpringSpec", "CalibrationOptions", "CalibrationResult", "calibrate", "catalogue_nominal",
+           "REQUIRED_CHANNELS"]
+
+#: Channels :func:`calibrate` needs.
+REQUIRED_CHANNELS: tuple[str, ...] = ("time", "speed", "defl_front", "defl_rear")
+
+_ENDS = ("front", "rear")
+
+
+@dataclass(frozen=True)
+class SpringSpec:
+    """Static characteristic of one suspension as the set-up data give it, reduced to the
+    wheel (like the paper's k_ft, k_rr of Table 2).
+
+    Attributes
+    ----------
+    sag : float
+        Static travel with the design load (the bike with its rider) [m], from full
+        extension (set-up guides: 25-33 % of the travel).
+    travel : float
+        Full wheel travel [m] (manufacturer's data).
+    progression : float
+        Rate at full compression over the rate at full extension [-]; the rate grows
+        linearly with travel.  1 (default): a linear spring.
+    """
+
+    sag: float
+    travel: float
+    progression: float = 1.0
+
+    def __post_init__(self):
+        positive_fields(self, ("sag", "travel", "progression"), {"sag": "m", "travel": "m", "progression": "-"})
+        if not self.sag < self.travel:
+            raise ValueError(f"SpringSpec.sag: {self.sag!r} m must be less than the travel {self.travel!r} m")
+
+    @property
+    def beta(self) -> float:
+        """Relative rate rise per metre of travel, (progression - 1) / travel [1/m]."""
+        return (self.progression - 1.0) / self.travel
+
+    def rate(self, k_nominal: float, x: float) -> float:
+        """Spring rate at travel ``x`` [N/m] of a spring whose rate at the nominal sag is
+        ``k_nominal`` [N/m]."""
+        return k_nominal * (1.0 + self.beta * x) / (1.0 + self.beta * self.sag)
+
+    def load_change(self, k_nominal: float, x: float) -> float:
+        """Spring force at travel ``x`` minus that at the nominal sag [N]."""
+        k0 = k_nominal / (1.0 + self.beta * self.sag)
+        return k0 * ((x - self.sag) + 0.5 * self.beta * (x * x - self.sag * self.sag))
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+@dataclass(frozen=True)
+class CalibrationOptions:
+    """Settings of :func:`calibrate`.
+
+    Attributes
+    ----------
+    absolute_travel : bool
+        The deflection channels carry absolute travel (compression from full extension,
+        sag included, like a potentiometer; default) -- or the deflection about the
+        nominal static equilibrium, extension positive (the paper, Eq. 27-28), whose
+        mean is then minus the extra sag.
+    buffer_s : float
+        Buffer length [s] (default 1).
+    fs : float
+        Sample rate of the log [Hz] (default 100).
+    v_min : float
+        Minimum mean speed of a used buffer [m/s] (default 3, the estimator's).
+    accel_max : float
+        Largest |dv/dt| of a used buffer [m/s^2] (default 1.5).
+    smooth_share : float
+        Share of the used buffers, the smoothest, whose median is the static travel [-]
+        (default 0.2).
+    min_buffers : int
+        Fewest smooth buffers for a fit (default 20: with ``smooth_share`` 0.2 a ride
+        of at least 100 s of usable buffers).
+    payload_height : float
+        Assumed height of the payload's centre of mass above the sprung COG [m], for the
+        pitch inertia (default 0.3).
+    """
+
+    absolute_travel: bool = True
+    buffer_s: float = 1.0
+    fs: float = 100.0
+    v_min: float = 3.0
+    accel_max: float = 1.5
+    smooth_share: float = 0.2
+    min_buffers: int = 20
+    payload_height: float = 0.3
+
+    def __post_init__(self):
+        if not isinstance(self.absolute_travel, bool):
+            raise ValueError(f"CalibrationOptions.absolute_travel: must be true or false, got {self.absolute_travel!r}")
+        positive_fields(self, ("buffer_s", "fs", "v_min", "accel_max", "smooth_share"),
+                        {"buffer_s": "s", "fs": "Hz", "v_min": "m/s", "accel_max": "m/s^2", "smooth_share": "-"})
+        if self.smooth_share > 1:
+            raise ValueError(f"CalibrationOptions.smooth_share: must be <= 1, got {self.smooth_share!r}")
+        if isinstance(self.min_buffers, bool) or not isinstance(self.min_buffers, int) or self.min_buffers < 3:
+            raise ValueError(f"CalibrationOptions.min_buffers: must be an int >= 3, got {self.min_buffers!r}")
+        n = self.buffer_s * self.fs
+        if abs(n - round(n)) > 1e-9 or round(n) < 8:
+            raise ValueError(f"CalibrationOptions.buffer_s: buffer_s * fs must be a whole number >= 8 of samples, "
+                             f"got {self.buffer_s!r} s at {self.fs!r} Hz")
+        h = self.payload_height
+        if isinstance(h, bool) or not isinstance(h, (int, float)) or not math.isfinite(h) or abs(h) > 2:
+            raise ValueError(f"CalibrationOptions.payload_height: must be finite, |h| <= 2 [m], got {h!r}")
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+@dataclass(frozen=True)
+class CalibrationResult:
+    """What :func:`calibrate` fitted.
+
+    Attributes
+    ----------
+    vehicle : VehicleParams
+        The fitted vehicle (nominal with the payload: m_s, b, J_s and, with progressive
+        springs, k_ft, k_rr).
+    nominal : VehicleParams
+        The nominal vehicle it started from.
+    springs : dict
+        ``front`` / ``rear`` -> :class:`SpringSpec` used.
+    static_travel, static_travel_se : dict
+        Fitted static travel per end and its standard error [m].
+    vibration_shift : dict
+        Median buffer mean of the next-smoothest share minus that of the smoothest [m]
+        (> 0: the travel grows with vibration, e.g. damper packing).
+    load_change, load_change_se : dict
+        Static spring load minus the nominal per end [N].
+    payload_mass, payload_mass_se : float
+        Added sprung mass [kg] (negative: lighter than the design load).
+    payload_x_from_rear, payload_x_se : float
+        Its position ahead of the rear axle [m] (NaN for a payload of 0).
+    n_buffers, n_used, n_smooth : int
+        Buffers in the log, used (moving, steady, finite), in the smooth share.
+    duration_s : float
+        Length of the log [s].
+    options : CalibrationOptions
+    """
+
+    vehicle: VehicleParams
+    nominal: VehicleParams
+    springs: dict
+    static_travel: dict
+    static_travel_se: dict
+    vibration_shift: dict
+    load_change: dict
+    load_change_se: dict
+    payload_mass: float
+    payload_mass_se: float
+    payload_x_from_rear: float
+    payload_x_se: float
+    n_buffers: int
+    n_used: int
+    n_smooth: int
+    duration_s: float
+    options: CalibrationOptions = field(default_factory=CalibrationOptions)
+
+    def to_dict(self) -> dict:
+        def num(v):
+            return None if not math.isfinite(v) else float(v)
+        return {"vehicle": self.vehicle.to_dict(), "nominal": self.nominal.to_dict(),
+                "springs": {e: s.to_dict() for e, s in self.springs.items()},
+                "static_travel_m": {e: num(v) for e, v in self.static_travel.items()},
+                "static_travel_se_m": {e: num(v) for e, v in self.static_travel_se.items()},
+                "vibration_shift_m": {e: num(v) for e, v in self.vibration_shift.items()},
+                "load_change_n": {e: num(v) for e, v in self.load_change.items()},
+                "load_change_se_n": {e: num(v) for e, v in self.load_change_se.items()},
+                "payload_mass_kg": num(self.payload_mass), "payload_mass_se_kg": num(self.payload_mass_se),
+                "payload_x_from_rear_m": num(self.payload_x_from_rear), "payload_x_se_m": num(self.payload_x_se),
+                "n_buffers": self.n_buffers, "n_used": self.n_used, "n_smooth": self.n_smooth,
+                "duration_s": self.duration_s, "options": self.options.to_dict()}
+
+    def summary(self) -> str:
+        """A few lines for the terminal."""
+        v, n = self.vehicle, self.nominal
+        st, se = self.static_travel, self.static_travel_se
+        x = "" if not math.isfinite(self.payload_x_from_rear) else \
+            f" at {self.payload_x_from_rear:.2f} +- {self.payload_x_se:.2f} m ahead of the rear axle"
+        return "\n".join([
+            f"static travel front {1e3 * st['front']:.1f} +- {1e3 * se['front']:.1f} mm (nominal "
+            f"{1e3 * self.springs['front'].sag:.1f}), rear {1e3 * st['rear']:.1f} +- {1e3 * se['rear']:.1f} mm "
+            f"(nominal {1e3 * self.springs['rear'].sag:.1f}); {self.n_smooth} smoothest of {self.n_used} used "
+            f"buffers ({self.n_buffers} in {self.duration_s:.0f} s)",
+            f"payload {self.payload_mass:+.1f} +- {self.payload_mass_se:.1f} kg{x}",
+            f"m_s {n.m_s:g} -> {v.m_s:.1f} kg, b {n.b:g} -> {v.b:.3f} m, J_s {n.J_s:g} -> {v.J_s:.1f} kg m^2 "
+            f"(payload {self.options.payload_height:g} m above the COG, assumed), k_ft {n.k_ft:g} -> {v.k_ft:.0f}, "
+            f"k_rr {n.k_rr:g} -> {v.k_rr:.0f} N/m"])
+
+    def to_toml(self) -> str:
+        """The fitted vehicle as TOML: a ``[vehicle]`` table (``VehicleParams.from_toml``
+        reads it), the springs (``[springs.front]``, ``[springs.rear]``: what
+        :func:`calibrate` needs to start from this file again) and the fit's diagnostics
+        (``[calibration]``, informative)."""
+        lines = ["# Vehicle fitted by roadclass calibrate (estimators.calibrate): the nominal vehicle",
+                 "# with the payload from the sag of the travel sensors.  SI units.", "[vehicle]"]
+        lines += [f"{k} = {_toml_value(v)}" for k, v in self.vehicle.to_dict().items()]
+        for e in _ENDS:
+            lines += ["", f"[springs.{e}]"]
+            lines += [f"{k} = {_toml_value(v)}" for k, v in self.springs[e].to_dict().items()]
+        lines += ["", "[calibration]"]
+        d = self.to_dict()
+        for k in ("payload_mass_kg", "payload_mass_se_kg", "payload_x_from_rear_m", "payload_x_se_m",
+                  "n_buffers", "n_used", "n_smooth", "duration_s"):
+            if d[k] is not None:
+                lines.append(f"{k} = {_toml_value(d[k])}")
+        for k in ("static_travel_m", "static_travel_se_m", "vibration_shift_m", "load_change_n"):
+            lines.append(f"{k} = {{ " + ", ".join(f"{e} = {_toml_value(v)}" for e, v in d[k].items()
+                                                  if v is not None) + " }")
+        lines.append("nominal = { " + ", ".join(f"{k} = {_toml_value(v)}" for k, v in d["nominal"].items()) + " }")
+        lines.append(f"payload_height_assumed_m = {_toml_value(self.options.payload_height)}")
+        lines.append(f"absolute_travel = {_toml_value(self.options.absolute_travel)}")
+        return "\n".join(lines) + "\n"
+
+    def write_toml(self, path) -> Path:
+        """Write :meth:`to_toml` to ``path`` and check that ``VehicleParams.from_toml``
+        reads back the fitted vehicle; returns the path."""
+        p = Path(path)
+        p.write_text(self.to_toml(), encoding="utf-8")
+        back = VehicleParams.from_toml(p)
+        if back != self.vehicle:  # pragma: no cover - repr round-trips floats exactly
+            raise ValueError(f"{p}: the written vehicle does not read back as written")
+        return p
+
+
+def _toml_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        return repr(v) if math.isfinite(v) else ("nan" if math.isnan(v) else ("inf" if v > 0 else "-inf"))
+    return json.dumps(str(v))
+
+
+def catalogue_nominal(name: str) -> tuple[VehicleParams, dict]:
+    """The nominal vehicle and springs of a catalogue bike (``models.twin.vehicles``):
+    its design ``VehicleParams`` and, per end, the set-up sag (``sag_fraction`` x
+    ``travel``), travel and progression of its suspension data -- what an owner of
+    that bike knows from the manual.
+
+    Parameters
+    ----------
+    name : str
+        ``"paper"``, ``"sport"`` or ``"touring"`` (``models.twin.vehicles.VEHICLES``).
+
+    Returns
+    -------
+    (VehicleParams, dict)
+        The vehicle and ``{"front": SpringSpec, "rear": SpringSpec}``.
+    """
+    from roadclass.models.twin.vehicles import VEHICLES
+
+    if name not in VEHICLES:
+        raise ValueError(f"vehicle: unknown {name!r}; built-in: {', '.join(VEHICLES)} (or a vehicle TOML file)")
+    v, tp = VEHICLES[name]
+    springs = {e: SpringSpec(sag=s.sag_fraction * s.travel, travel=s.travel, progression=s.progression)
+               for e, s in (("front", tp.front), ("rear", tp.rear))}
+    return v, springs
+
+
+def _buffers(signals: Mapping, opts: CalibrationOptions, sags: tuple):
+    """Per buffer: mean travel per end (B, 2), RMS travel rate (B, 2), used mask (B,);
+    ``sags``: nominal static travel per end [m] (for deflections about the nominal
+    equilibrium)."""
+    missing = [c for c in REQUIRED_CHANNELS if c not in signals]
+    if missing:
+        have = ", ".join(sorted(signals)) or "none"
+        raise ValueError(f"calibrate: the log lacks {', '.join(missing)} (the payload is fitted from the sag of the "
+                         f"front and rear travel sensors with the speed); it has: {have}")
+    arrs = {c: np.asarray(signals[c], dtype=float) for c in REQUIRED_CHANNELS}
+    sizes = {a.shape for a in arrs.values()}
+    if len(sizes) != 1 or arrs["time"].ndim != 1:
+        raise ValueError("calibrate: channels must be 1-D arrays of equal length; got "
+                         + ", ".join(f"{c}={a.shape}" for c, a in arrs.items()))
+    n = int(round(opts.buffer_s * opts.fs))
+    B = arrs["time"].size // n
+    if B == 0:
+        return np.empty((0, 2)), np.empty((0, 2)), np.zeros(0, bool)
+    blk = {c: a[:B * n].reshape(B, n) for c, a in arrs.items()}
+    t, v = blk["time"], blk["speed"]
+    x = np.stack([blk["defl_front"], blk["defl_rear"]], axis=1)  # (B, 2, n)
+    if not opts.absolute_travel:
+        x = np.asarray(sags, dtype=float)[None, :, None] - x  # extension about the nominal equilibrium -> travel
+    with np.errstate(invalid="ignore"):
+        finite = np.isfinite(t).all(1) & np.isfinite(v).all(1) & np.isfinite(x).all((1, 2))
+        dt = np.diff(t, axis=1)
+        regular = (dt > 0).all(1) & (dt < 1.5 / opts.fs).all(1)
+        vbar = v.mean(1)
+        accel = np.abs(v[:, -1] - v[:, 0]) / np.maximum(t[:, -1] - t[:, 0], 1e-9)
+        used = finite & regular & (vbar >= opts.v_min) & (accel <= opts.accel_max)
+    mean = np.where(used[:, None], np.nanmean(np.where(np.isfinite(x), x, np.nan), axis=2), np.nan)
+    rate = np.where(used[:, None], np.sqrt(np.nanmean((np.diff(x, axis=2) * opts.fs) ** 2, axis=2)), np.nan)
+    return mean, rate, used
+
+
+def calibrate(signals: Mapping[str, np.ndarray], nominal: VehicleParams | None = None, springs: dict | None = None,
+              options: CalibrationOptions | None = None, **overrides) -> CalibrationResult:
+    """Fit the payload of a ride from the sag of its travel sensors (module docstring).
+
+    Parameters
+    ----------
+    signals : mapping of str to array_like
+        ``time`` [s], ``speed`` [m/s], ``defl_front``, ``defl_rear`` [m] on one uniform
+        time base at ``options.fs`` (as ``scenarios.sources.read_log`` gives them).
+    nominal : VehicleParams, optional
+        The nominal vehicle with its design load (default: the paper's Table 2).
+    springs : dict, optional
+        ``{"front": SpringSpec, "rear": SpringSpec}`` of the nominal vehicle (default:
+        those of the paper's bike, :func:`catalogue_nominal` ``("paper")``).
+    options : CalibrationOptions, optional
+        Settings; keyword arguments override its fields (unknown ones raise TypeError).
+
+    Returns
+    -------
+    CalibrationResult
+
+    Raises
+    ------
+    ValueError
+        One line: missing channels, too few usable buffers (too short, standing,
+        gaps), a fitted vehicle outside the plausible ranges of ``VehicleParams``.
+    """
+    opts = options or CalibrationOptions()
+    if overrides:
+        names = {f.name for f in dataclasses.fields(CalibrationOptions)}
+        bad = sorted(set(overrides) - names)
+        if bad:
+            raise TypeError(f"calibrate: unexpected keyword argument(s) {', '.join(bad)}")
+        opts = dataclasses.replace(opts, **overrides)
+    if nominal is None or springs is None:
+        cat_v, cat_s = catalogue_nominal("paper")
+        nominal = cat_v if nominal is None else nominal
+        springs = cat_s if springs is None else springs
+    if not isinstance(nominal, VehicleParams):
+        raise TypeError("nominal: expected a VehicleParams instance")
+    if set(springs) != set(_ENDS) or not all(isinstance(s, SpringSpec) for s in springs.values()):
+        raise TypeError("springs: expected {'front': SpringSpec, 'rear': SpringSpec}")
+    mean, rate, used = _buffers(signals, opts, (springs["front"].sag, springs["rear"].sag))
+    t = np.asarray(signals["time"], dtype=float)
+    duration = float(t[-1] - t[0]) if t.size > 1 and np.isfinite(t[[0, -1]]).all() else 0.0
+    n_used = int(used.sum())
+    n_smooth = int(math.floor(opts.smooth_share * n_used))
+    if n_smooth < opts.min_buffers:
+        need = math.ceil(opts.min_buffers / opts.smooth_share) * opts.buffer_s
+        raise ValueError(f"calibrate: only {n_used} of {used.size} buffers of {opts.buffer_s:g} s are usable (moving at "
+                         f">= {opts.v_min:g} m/s, |dv/dt| <= {opts.accel_max:g} m/s^2, finite, no gaps); need "
+                         f"{need:.0f} s of such riding")
+    k_nom = {"front": nominal.k_ft, "rear": nominal.k_rr}
+    st, st_se, shift, dW, dW_se, rates = {}, {}, {}, {}, {}, {}
+    for i, e in enumerate(_ENDS):
+        m, r = mean[used, i], rate[used, i]
+        order = np.argsort(r, kind="stable")
+        sm = m[order[:n_smooth]]
+        nxt = m[order[n_smooth:2 * n_smooth]]
+        x = float(np.median(sm))
+        se = float(1.2533 * np.std(sm, ddof=1) / math.sqrt(sm.size))
+        spec = springs[e]
+        st[e], st_se[e] = x, se
+        shift[e] = float(np.median(nxt) - x) if nxt.size else float("nan")
+        dW[e] = spec.load_change(k_nom[e], x)
+        rates[e] = spec.rate(k_nom[e], x)
+        dW_se[e] = rates[e] * se
+    total = dW["front"] + dW["rear"]
+    mass = total / G_N
+    mass_se = math.hypot(dW_se["front"], dW_se["rear"]) / G_N
+    p = nominal.p
+    if abs(total) > 1e-9 * nominal.m_s * G_N:
+        xp = p * dW["front"] / total
+        # d xp = p (dWr dWf' - dWf dWr') / total^2
+        xp_se = p * math.hypot(dW["rear"] * dW_se["front"], dW["front"] * dW_se["rear"]) / total ** 2
+    else:
+        xp, xp_se = float("nan"), float("nan")
+    ms = nominal.m_s + mass
+    if not ms > 0:
+        raise ValueError(f"calibrate: the fitted payload {mass:.1f} kg leaves no sprung mass (nominal {nominal.m_s:g} kg); "
+                         "check the sensors' zero, the travel mode (absolute or deflection) and the nominal sag")
+    if math.isfinite(xp):
+        b = (nominal.m_s * nominal.b + mass * xp) / ms
+        h = opts.payload_height
+        J = nominal.J_s + nominal.m_s * (nominal.b - b) ** 2 + mass * ((xp - b) ** 2 + h * h)
+    else:
+        b, J = nominal.b, nominal.J_s
+    d = nominal.to_dict()
+    d.update(m_s=ms, b=b, J_s=J, k_ft=rates["front"], k_rr=rates["rear"])
+    try:
+        vehicle = VehicleParams(**d)
+    except ValueError as exc:
+        raise ValueError(f"calibrate: the fitted vehicle is implausible (payload {mass:+.1f} kg at "
+                         f"{xp:.2f} m ahead of the rear axle): {exc}") from None
+    return CalibrationResult(vehicle=vehicle, nominal=nominal, springs=dict(springs), static_travel=st,
+                             static_travel_se=st_se, vibration_shift=shift, load_change=dW, load_change_se=dW_se,
+                             payload_mass=mass, payload_mass_se=mass_se, payload_x_from_rear=xp, payload_x_se=xp_se,
+                             n_buffers=int(used.size), n_used=n_used, n_smooth=n_smooth, duration_s=duration,
+                             options=opts)
