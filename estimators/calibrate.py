@@ -18,13 +18,20 @@ Method
    fork seals' Coulomb friction holds the suspension anywhere within +-F_c / k of its
    equilibrium (40 N / 17 kN/m = 2.4 mm for the paper's bike), so a moving bike is
    used: the road's vibration dithers the friction away.
-2. The static travel of each end is the median of the buffer means of the smoothest
-   ``smooth_share`` of the used buffers (smallest RMS travel rate).  Vibration shifts
-   the mean travel: a damper with more rebound than compression damping (2:1 on
-   motorcycles) packs the suspension down on rough roads, a progressive spring and the
-   top-out stop push the other way; on the smoothest buffers these shifts are small.
-   The shift between the smoothest and the next ``smooth_share`` of the buffers is
-   reported (``vibration_shift``) as an indicator of what is left.
+2. The static travel of each end is the mean travel the buffers would have without
+   vibration: the intercept of a least-squares line of the buffer mean travel against
+   the buffer's RMS travel rate sigma_v, over the smoothest ``smooth_share`` of the used
+   buffers (smallest sigma_v).  Vibration shifts the mean travel: a damper with more
+   rebound than compression damping (2:1 on motorcycles) packs the suspension down,
+   for a Gaussian travel rate by (c_reb - c_comp) sigma_v / (sqrt(2 pi) k) -- linear in
+   sigma_v (7.8 mm per m/s at the paper bike's front, 16.6 mm per m/s at its rear for
+   2:1; the twin's A-H ramp ride shows 9 and 17) -- while a progressive spring and the
+   top-out stop push the other way on rough roads, which the smoothest share leaves
+   out.  The line's slope times the median sigma_v of the share is reported as
+   ``vibration_shift``; a ride over a range of roughness (several road classes or
+   speeds) makes the intercept well determined, a ride on one rough road does not
+   (its standard error says so).  ``extrapolate=False`` takes the median of the share
+   instead (biased by the shift).
 3. Spring law of each end (:class:`SpringSpec`, reduced to the wheel as the paper's
    k_ft, k_rr of Table 2): the rate rises linearly with travel x (compression from full
    extension), k(x) = k0 (1 + beta x), beta = (progression - 1) / travel, and equals the
@@ -50,8 +57,8 @@ the unsprung masses stay nominal.  A joint fit of further parameters with the ro
 (Whittle likelihood over many buffers) was left out; see the module's report in the
 issue.
 
-Uncertainty: the standard error of the median of the selected buffer means (1.2533
-sigma / sqrt(n)), propagated linearly through the spring laws.  Adjacent buffers are
+Uncertainty: the standard error of the intercept (least squares; of the median, 1.2533
+sigma / sqrt(n), without extrapolation), propagated linearly through the spring laws.  Adjacent buffers are
 correlated and a sensor's calibration offset (0.5 mm on a potentiometer is 8.5 N, 0.9
 kg, at the paper's front rate) is not seen by it: treat it as a lower bound.
 """
@@ -71,7 +78,7 @@ from roadclass.models.constants import G_N
 from roadclass.models.vehicle import VehicleParams
 
 __all__ = ["SpringSpec", "CalibrationOptions", "CalibrationResult", "calibrate", "catalogue_nominal",
-           "REQUIRED_CHANNELS"]
+           "load_nominal", "REQUIRED_CHANNELS"]
 
 #: Channels :func:`calibrate` needs.
 REQUIRED_CHANNELS: tuple[str, ...] = ("time", "speed", "defl_front", "defl_rear")
@@ -144,11 +151,14 @@ class CalibrationOptions:
     accel_max : float
         Largest |dv/dt| of a used buffer [m/s^2] (default 1.5).
     smooth_share : float
-        Share of the used buffers, the smoothest, whose median is the static travel [-]
-        (default 0.2).
+        Share of the used buffers, the smoothest, that the static travel is fitted on
+        [-] (default 0.5).
+    extrapolate : bool
+        Static travel as the zero-vibration intercept (default) or the median of the
+        smooth share (module docstring, step 2).
     min_buffers : int
-        Fewest smooth buffers for a fit (default 20: with ``smooth_share`` 0.2 a ride
-        of at least 100 s of usable buffers).
+        Fewest smooth buffers for a fit (default 20: with ``smooth_share`` 0.5 a ride
+        of at least 40 s of usable buffers).
     payload_height : float
         Assumed height of the payload's centre of mass above the sprung COG [m], for the
         pitch inertia (default 0.3).
@@ -159,13 +169,15 @@ class CalibrationOptions:
     fs: float = 100.0
     v_min: float = 3.0
     accel_max: float = 1.5
-    smooth_share: float = 0.2
+    smooth_share: float = 0.5
+    extrapolate: bool = True
     min_buffers: int = 20
     payload_height: float = 0.3
 
     def __post_init__(self):
-        if not isinstance(self.absolute_travel, bool):
-            raise ValueError(f"CalibrationOptions.absolute_travel: must be true or false, got {self.absolute_travel!r}")
+        for name in ("absolute_travel", "extrapolate"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"CalibrationOptions.{name}: must be true or false, got {getattr(self, name)!r}")
         positive_fields(self, ("buffer_s", "fs", "v_min", "accel_max", "smooth_share"),
                         {"buffer_s": "s", "fs": "Hz", "v_min": "m/s", "accel_max": "m/s^2", "smooth_share": "-"})
         if self.smooth_share > 1:
@@ -200,8 +212,8 @@ class CalibrationResult:
     static_travel, static_travel_se : dict
         Fitted static travel per end and its standard error [m].
     vibration_shift : dict
-        Median buffer mean of the next-smoothest share minus that of the smoothest [m]
-        (> 0: the travel grows with vibration, e.g. damper packing).
+        Slope of the mean travel over the RMS travel rate times the share's median RMS
+        travel rate [m] (> 0: the travel grows with vibration, e.g. damper packing).
     load_change, load_change_se : dict
         Static spring load minus the nominal per end [N].
     payload_mass, payload_mass_se : float
@@ -266,15 +278,18 @@ class CalibrationResult:
 
     def to_toml(self) -> str:
         """The fitted vehicle as TOML: a ``[vehicle]`` table (``VehicleParams.from_toml``
-        reads it), the springs (``[springs.front]``, ``[springs.rear]``: what
-        :func:`calibrate` needs to start from this file again) and the fit's diagnostics
-        (``[calibration]``, informative)."""
+        reads it), the springs of the fitted vehicle (``[springs.front]``,
+        ``[springs.rear]``: the fitted static travel as the sag, where the rate is the
+        fitted k -- what :func:`load_nominal` needs to calibrate from this file again)
+        and the fit's diagnostics (``[calibration]``, informative)."""
         lines = ["# Vehicle fitted by roadclass calibrate (estimators.calibrate): the nominal vehicle",
                  "# with the payload from the sag of the travel sensors.  SI units.", "[vehicle]"]
         lines += [f"{k} = {_toml_value(v)}" for k, v in self.vehicle.to_dict().items()]
         for e in _ENDS:
+            # the springs of the fitted vehicle: its static travel is the sag, where the rate is k_ft / k_rr
+            spec = dataclasses.replace(self.springs[e], sag=self.static_travel[e]).to_dict()
             lines += ["", f"[springs.{e}]"]
-            lines += [f"{k} = {_toml_value(v)}" for k, v in self.springs[e].to_dict().items()]
+            lines += [f"{k} = {_toml_value(v)}" for k, v in spec.items()]
         lines += ["", "[calibration]"]
         d = self.to_dict()
         for k in ("payload_mass_kg", "payload_mass_se_kg", "payload_x_from_rear_m", "payload_x_se_m",
@@ -334,6 +349,87 @@ def catalogue_nominal(name: str) -> tuple[VehicleParams, dict]:
     springs = {e: SpringSpec(sag=s.sag_fraction * s.travel, travel=s.travel, progression=s.progression)
                for e, s in (("front", tp.front), ("rear", tp.rear))}
     return v, springs
+
+
+def _pair(name: str, values, unit: str, factor: float = 1.0):
+    if values is None:
+        return None
+    vals = list(values)
+    if len(vals) != 2:
+        raise ValueError(f"{name}: need two values (front, rear) [{unit}], got {vals!r}")
+    return tuple(float(v) * factor for v in vals)
+
+
+def load_nominal(vehicle: str = "paper", sag=None, travel=None, progression=None) -> tuple[VehicleParams, dict]:
+    """The nominal vehicle and springs to calibrate from.
+
+    Parameters
+    ----------
+    vehicle : str
+        A built-in bike (:func:`catalogue_nominal`) or a vehicle TOML file
+        (``VehicleParams.from_toml``: a ``[vehicle]`` table or top-level keys; with a
+        ``[vehicle]`` table it may hold ``[springs.front]`` / ``[springs.rear]`` with
+        the :class:`SpringSpec` fields, as :meth:`CalibrationResult.to_toml` writes).
+    sag, travel : (float, float), optional
+        Nominal static travel with the design load and full travel, front and rear [m];
+        override the file's or the catalogue's springs (needed for a file without
+        springs).
+    progression : (float, float), optional
+        Spring progression front, rear [-] (default: the file's / catalogue's, else 1).
+
+    Returns
+    -------
+    (VehicleParams, dict)
+        As :func:`catalogue_nominal`.
+
+    Raises
+    ------
+    FileNotFoundError, ValueError
+        One line naming the file or the missing values.
+    """
+    import tomllib
+
+    sag, travel = _pair("sag", sag, "m"), _pair("travel", travel, "m")
+    progression = _pair("progression", progression, "-")
+    from roadclass.models.twin.vehicles import VEHICLES
+
+    specs: dict = {}
+    if vehicle in VEHICLES:
+        nominal, specs = catalogue_nominal(vehicle)
+        specs = {e: s.to_dict() for e, s in specs.items()}
+    else:
+        p = Path(vehicle)
+        if not p.is_file():
+            raise FileNotFoundError(f"vehicle: {vehicle!r} is neither a built-in bike ({', '.join(VEHICLES)}) nor a "
+                                    "file")
+        try:
+            nominal = VehicleParams.from_toml(p)
+            data = tomllib.loads(p.read_text(encoding="utf-8"))
+        except (ValueError, TypeError) as exc:  # tomllib.TOMLDecodeError is a ValueError
+            raise ValueError(f"vehicle {p}: {' '.join(str(exc).split())}") from None
+        table = data.get("springs", {}) if "vehicle" in data else {}
+        if not isinstance(table, dict) or set(table) - set(_ENDS):
+            raise ValueError(f"vehicle {p}: [springs] must hold tables front and rear")
+        for e in _ENDS:
+            t = table.get(e, {})
+            bad = sorted(set(t) - {"sag", "travel", "progression"}) if isinstance(t, dict) else ["(not a table)"]
+            if bad:
+                raise ValueError(f"vehicle {p}: [springs.{e}]: unknown key(s) {', '.join(bad)}; valid: progression, "
+                                 "sag, travel")
+            specs[e] = dict(t)
+    for i, e in enumerate(_ENDS):
+        for key, val in (("sag", sag), ("travel", travel), ("progression", progression)):
+            if val is not None:
+                specs[e][key] = val[i]
+        missing = [k for k in ("sag", "travel") if k not in specs[e]]
+        if missing:
+            raise ValueError(f"vehicle {vehicle}: the {e} spring's {' and '.join(missing)} are not known; give them "
+                             "(--sag FRONT REAR, --travel FRONT REAR in mm) or a [springs.front/rear] table")
+    try:
+        springs = {e: SpringSpec(**specs[e]) for e in _ENDS}
+    except (ValueError, TypeError) as exc:
+        raise ValueError(f"vehicle {vehicle}: {exc}") from None
+    return nominal, springs
 
 
 def _buffers(signals: Mapping, opts: CalibrationOptions, sags: tuple):
@@ -427,14 +523,22 @@ def calibrate(signals: Mapping[str, np.ndarray], nominal: VehicleParams | None =
     st, st_se, shift, dW, dW_se, rates = {}, {}, {}, {}, {}, {}
     for i, e in enumerate(_ENDS):
         m, r = mean[used, i], rate[used, i]
-        order = np.argsort(r, kind="stable")
-        sm = m[order[:n_smooth]]
-        nxt = m[order[n_smooth:2 * n_smooth]]
-        x = float(np.median(sm))
-        se = float(1.2533 * np.std(sm, ddof=1) / math.sqrt(sm.size))
+        sel = np.argsort(r, kind="stable")[:n_smooth]
+        sm, sr = m[sel], r[sel]
+        A = np.column_stack([np.ones(sm.size), sr - np.median(sr)])
+        coef, *_ = np.linalg.lstsq(A, sm, rcond=None)
+        resid = sm - A @ coef
+        cov = np.linalg.pinv(A.T @ A) * float(resid @ resid) / max(sm.size - 2, 1)
+        shift[e] = float(coef[1] * np.median(sr))
+        if opts.extrapolate:  # intercept at sigma_v = 0
+            x = float(coef[0] - coef[1] * np.median(sr))
+            se = float(math.sqrt(max(cov[0, 0] + cov[1, 1] * np.median(sr) ** 2
+                                     - 2 * cov[0, 1] * np.median(sr), 0.0)))
+        else:
+            x = float(np.median(sm))
+            se = float(1.2533 * np.std(sm, ddof=1) / math.sqrt(sm.size))
         spec = springs[e]
         st[e], st_se[e] = x, se
-        shift[e] = float(np.median(nxt) - x) if nxt.size else float("nan")
         dW[e] = spec.load_change(k_nom[e], x)
         rates[e] = spec.rate(k_nom[e], x)
         dW_se[e] = rates[e] * se

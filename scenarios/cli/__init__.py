@@ -44,6 +44,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
                 "usage profile of a log: road classes, curves, hilliness"),
     "fleet": ("roadclass.scenarios.cli.fleet",
               "usage profiles of many logs (per log, group, fleet) on Dask; resumes; Parquet and a fleet report"),
+    "calibrate": ("roadclass.scenarios.cli.calibrate",
+                  "fit the vehicle (payload from the sag of the travel sensors) from a ride; write a vehicle TOML"),
 }
 
 

@@ -68,7 +68,8 @@ from pathlib import Path
 import numpy as np
 
 from roadclass.estimators.calibrate import calibrate, catalogue_nominal
-from roadclass.estimators.profile import VARIANTS, SENSOR_OUTPUTS, tyre_contact_length
+from roadclass.estimators.profile import VARIANTS, SENSOR_OUTPUTS, ProfileParams, tyre_contact_length
+from roadclass.models.constants import G_N
 from roadclass.models import iso8608
 from roadclass.models.road import build_track
 from roadclass.models.simulate import constant_speed, paper_ramp
@@ -592,6 +593,28 @@ def estimator_vehicle(scn: RealisticScenario, world: str, knowledge: str = "nomi
     return fit.vehicle, {"vehicle": fit.vehicle.to_dict(), "seed": int(calibration_seed), "fit": fit.to_dict()}
 
 
+def _linear_sag(v) -> tuple[float, float]:
+    # the sag the profile estimator's travel checks use for deflections about the
+    # equilibrium (estimators.profile, "Validity"): m_s g b / (p k_ft), m_s g (p - b) / (p k_rr)
+    return (v.m_s * G_N * v.b / v.p / v.k_ft, v.m_s * G_N * (v.p - v.b) / v.p / v.k_rr)
+
+
+def _nominal_reference(opts: dict, nominal, used) -> dict:
+    """For deflections about the *nominal* equilibrium (not absolute travel): the
+    ``lift_off`` and ``travel`` checks of the profile estimator turn them into travel
+    with the sag of the vehicle it is given (``_linear_sag``); a calibrated vehicle
+    sags further, but the sensors' zero is still the nominal bike's.  With d_e the
+    difference of the two sags of end e: ``limit_margin`` + min(d) (the lift-off check
+    exact for the end with the smaller d and d_e - min(d) less sensitive for the
+    other) and ``travel_e`` + d_e + min(d) (the travel check exact for both ends)."""
+    d = [a - b for a, b in zip(_linear_sag(used), _linear_sag(nominal))]
+    dm = min(d)
+    dflt = {f.name: f.default for f in dataclasses.fields(ProfileParams)}
+    get = lambda k: opts.get(k, dflt[k])  # noqa: E731
+    return {"limit_margin": get("limit_margin") + dm, "travel_front": get("travel_front") + d[0] + dm,
+            "travel_rear": get("travel_rear") + d[1] + dm}
+
+
 def _resolve(config) -> RealisticScenario:
     return config if isinstance(config, RealisticScenario) else RealisticScenario.from_config(config)
 
@@ -671,6 +694,8 @@ def run(config, seeds=None, out=None, progress=True, *, quick=False, worlds=None
                 opts["absolute_travel"] = world_params(world, catalogue(scn)[1]).sensors.absolute_travel
             if opts.get("contact_length") == "vehicle":
                 opts["contact_length"] = tyre_contact_length(models[world].params)
+            if not opts.get("absolute_travel", False) and models[world].params != vehicle:
+                opts.update(_nominal_reference(opts, vehicle, models[world].params))
             for (v, sname), rs in score_rows([r for r, _ in rides], scn, models[world], opts).items():
                 cells.setdefault((world, track, v, sname), []).extend(rs)
             timing["score_s"] += time.perf_counter() - t0

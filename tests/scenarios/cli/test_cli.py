@@ -45,7 +45,7 @@ def test_every_command_module_is_in_the_table_and_follows_the_pattern():
 
 def test_the_documented_commands_are_there():
     assert set(COMMANDS) == {"demo", "validate", "sweep-buffer", "sweep", "regress", "report", "simulate",
-                             "analyze", "fleet"}
+                             "analyze", "fleet", "calibrate"}
 
 
 # ------------------------------------------------------------------------ parsing
