@@ -487,12 +487,13 @@ class RealisticValidation:
                  f"payload of the payload effect {scn.payload!r}, seeds {self.seeds}, buffer_s = {scn.buffer_s:g} s",
                  "cell: accuracy % of classified buffers (n, share of distance classified, bias [classes], "
                  "errors of 2+ classes)"]
-        w0 = max(len(w) for w in scn.worlds())
+        run_worlds = [w for w in scn.worlds() if any(r["world"] == w for r in self.rows)]  # run(worlds=...)
+        w0 = max(len(w) for w in run_worlds)
         for track in scn.tracks:
             for sname, chans in scn.sensor_sets.items():
                 lines += ["", f"track {track}, sensors {sname} ({', '.join(chans)})",
                           f"{'world':<{w0}s}  " + "  ".join(f"{v:<30s}" for v in scn.variants)]
-                for w in scn.worlds():
+                for w in run_worlds:
                     cells = []
                     for v in scn.variants:
                         r = self.row(w, track, v, sname)
@@ -504,7 +505,7 @@ class RealisticValidation:
             for sname in scn.sensor_sets:
                 lines += ["", f"per-class recall % ({v!r}, track {track}, sensors {sname})",
                           f"{'world':<{w0}s}  " + " ".join(f"{c:>4s}" for c in iso8608.ROAD_CLASSES)]
-                for w in scn.worlds():
+                for w in run_worlds:
                     rec = self.row(w, track, v, sname)["recall"]
                     lines.append(f"{w:<{w0}s}  " + " ".join(
                         f"{'--' if rec[c] is None else f'{100 * rec[c]:.0f}':>4s}" for c in iso8608.ROAD_CLASSES))
