@@ -53,9 +53,22 @@ Method
    A negative payload (a lighter rider than the design load) is allowed.
 
 What is not fitted: the tyre (its static deflection is not measured), the dampers and
-the unsprung masses stay nominal.  A joint fit of further parameters with the road
-(Whittle likelihood over many buffers) was left out; see the module's report in the
-issue.
+the unsprung masses stay nominal.
+
+A joint fit of a damping scale (c_ft, c_rr) and a tyre stiffness scale (k_T) with the
+road was tried and left out.  Method: the Whittle likelihood of the deflection
+periodograms (Hann, 1 s buffers, the profile estimator's usable bins) summed over the
+buffers of a ride, each buffer's G_d(n0) profiled out (its closed-form ML estimate, the
+mean of P_k / E_k), on a 6 x 5 grid of the two scales.  Measured on the twin's A-H ramp
+ride of tuning seed 9201: with the profile estimator's expected periodogram E_k (window
+leakage included) it recovers a vehicle with damping x1.25 and k_T x0.85 in the ideal
+world exactly on the grid (1.25, 0.85); with the plain |H|^2 (no leakage) the damping
+scale came out 1.35-1.5.  In the all-effects world, starting from the payload fitted
+here, the optimum was damping x1.0, k_T x0.95; using k_T x0.95 on tuning seeds
+9202-9208 (hold options) moved the "ml" variant from 95.0 to 96.4 % with the
+deflections but from 71.4 to 67.2 % with the IMU (robust: 90.6 -> 92.1 % and 90.4 ->
+89.4 %), so no clear gain; and it needs the expected periodogram, which is private to
+``estimators.profile``.
 
 Uncertainty: the standard error of the intercept (least squares; of the median, 1.2533
 sigma / sqrt(n), without extrapolation), propagated linearly through the spring laws.  Adjacent buffers are

@@ -29,13 +29,26 @@ What the estimator knows of the vehicle (``run(..., vehicle_knowledge=)``)
 ``estimators.calibrate.calibrate`` fits (the payload from the sag of the travel sensors)
 from a *different* ride of the same world: the full ``[ramp]`` track (also under
 ``quick``) of a tuning seed (``calibration_seed``, default the first of
-``tuning_seeds``; a validation seed is refused), starting from the catalogue bike's
+``tuning_seeds``; a seed the run scores is refused), starting from the catalogue bike's
 nominal vehicle and springs (``estimators.calibrate.catalogue_nominal``: its manual's
 sag, travel and progression), the travel mode (absolute or about the equilibrium) as
 the world's sensors.  ``"oracle"`` -- the twin's own loaded vehicle (the payload known
 exactly; a diagnostic bound, not what a user has).  ``profile_options`` may give
 ``contact_length = "vehicle"``: the tyre contact length of the vehicle the estimator
 uses (``estimators.profile.tyre_contact_length``; a payload lengthens the patch).
+
+Measured once on the held-out seeds 9101-9102 (calibration ride: tuning seed 9201;
+``estimators.profile.hold_options`` with ``absolute_travel = "world"`` and
+``contact_length = "vehicle"``; ramp and constant tracks pooled; accuracy of the
+classified buffers / errors of 2+ classes, nominal -> calibrated): world ``"payload"``
+-- ml deflections 97.9 -> 98.2 % / 0 -> 0, ml IMU 91.3 -> 98.2 % / 0 -> 0, robust IMU
+82.1 -> 94.5 % / 1 -> 3; world ``"all"`` -- ml deflections 94.6 -> 94.7 % / 0 -> 0,
+robust IMU 74.7 -> 89.8 % / 2 -> 2, ml IMU 81.1 -> 70.8 % / 2 -> 9 (reads rougher: the
+nominal's missing payload had hidden the IMU's noise), robust both 87.9 -> 92.8 %;
+``"ideal"`` unchanged (fitted payload +0.2 kg).  The share of distance classified does
+not change (86-90 %).  ``"oracle"`` scores within about 1 point of ``"calibrated"``
+everywhere: the payload is found; the deflections' remaining errors in ``"all"`` (one
+class smoother on B-E) are not the payload's.
 
 Tracks
 ------
