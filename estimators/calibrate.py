@@ -67,8 +67,11 @@ scale came out 1.35-1.5.  In the all-effects world, starting from the payload fi
 here, the optimum was damping x1.0, k_T x0.95; using k_T x0.95 on tuning seeds
 9202-9208 (hold options) moved the "ml" variant from 95.0 to 96.4 % with the
 deflections but from 71.4 to 67.2 % with the IMU (robust: 90.6 -> 92.1 % and 90.4 ->
-89.4 %), so no clear gain; and it needs the expected periodogram, which is private to
-``estimators.profile``.
+89.4 %), so no clear gain.  Fitted on the IMU channels (alone or with the deflections)
+the optimum ran to the grid's edge (damping x2, k_T x1.05): the IMU's noise floor
+(engine vibration, MEMS noise), which the linear model lacks, is then explained by
+the vehicle -- no physical recovery.  The fit also needs the expected periodogram,
+which is private to ``estimators.profile``.
 
 Uncertainty: the standard error of the intercept (least squares; of the median, 1.2533
 sigma / sqrt(n), without extrapolation), propagated linearly through the spring laws.  Adjacent buffers are

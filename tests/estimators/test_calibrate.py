@@ -26,8 +26,8 @@ DURATION = 120.0  # s: 120 buffers of 1 s, 60 in the smooth share
 CLASSES = ("A", "B", "C")  # a range of roughness, one after the other, at one speed
 
 
-def _ride(world_params: TwinParams, seed: int, speed=12.0):
-    v, _ = vehicle("paper")
+def _ride(world_params: TwinParams, seed: int, speed=12.0, bike="paper"):
+    v, _ = vehicle(bike)
     seg = (speed * DURATION + 20) / len(CLASSES)
     road = build_track([(c, seg) for c in CLASSES], dx=0.01, generator="sinusoids",
                        rng=np.random.default_rng([seed, 1]))
@@ -83,6 +83,24 @@ def test_payload_recovered_in_the_all_effects_world(all_effects_passenger):
     assert r.payload_mass_se > 0 and r.n_smooth >= 20
     d = r.to_dict()
     assert d["vehicle"] == r.vehicle.to_dict() and d["payload_mass_kg"] == pytest.approx(r.payload_mass)
+
+
+@pytest.mark.parametrize("bike,payload", [("paper", "passenger_luggage"), ("sport", "passenger"),
+                                          ("sport", "passenger_luggage"), ("touring", "passenger"),
+                                          ("touring", "passenger_luggage")])
+def test_payload_recovered_on_every_catalogue_bike(bike, payload):
+    """The light sport and the heavy touring bike, passenger and passenger + luggage
+    (luggage behind the rear axle), every effect on."""
+    _, tp = vehicle(bike, payload)
+    r = calibrate(_ride(tp, 3, bike=bike), *catalogue_nominal(bike))
+    pay = PAYLOADS[payload]
+    loaded = TwinModel(*vehicle(bike, payload)).loaded
+    assert abs(r.payload_mass - pay.mass) < 0.05 * pay.mass
+    assert abs(r.payload_x_from_rear - pay.x_from_rear) < 0.03
+    assert abs(r.vehicle.m_s - loaded.m_s) < 0.01 * loaded.m_s
+    assert abs(r.vehicle.b - loaded.b) < 0.01
+    for end, sag in zip(("front", "rear"), static_sag(bike, payload)):
+        assert abs(r.static_travel[end] - sag) < 1.5e-3
 
 
 def test_payload_recovered_from_deflections_about_the_equilibrium():
