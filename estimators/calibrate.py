@@ -73,10 +73,21 @@ the optimum ran to the grid's edge (damping x2, k_T x1.05): the IMU's noise floo
 the vehicle -- no physical recovery.  The fit also needs the expected periodogram,
 which is private to ``estimators.profile``.
 
-Uncertainty: the standard error of the intercept (least squares; of the median, 1.2533
-sigma / sqrt(n), without extrapolation), propagated linearly through the spring laws.  Adjacent buffers are
-correlated and a sensor's calibration offset (0.5 mm on a potentiometer is 8.5 N, 0.9
-kg, at the paper's front rate) is not seen by it: treat it as a lower bound.
+Uncertainty: the standard error of the intercept (least squares; of the median,
+1.2533 sigma / sqrt(n), without extrapolation), propagated linearly through the spring
+laws.  Adjacent buffers are correlated and a sensor's calibration offset (0.5 mm on a
+potentiometer is 8.5 N, 0.9 kg, at the paper's front rate) is not seen by it: treat it
+as a lower bound.
+
+Measured on the reality twin (every effect on; truth: the payload variants of
+``models.twin.vehicles`` and the twin's static equilibrium): on the 400 s A-H ramp ride
+of tuning seed 9201 with a passenger (75 kg at 0.30 m) 77.0 +- 0.4 kg at 0.31 m, m_s
+360.0 kg (twin 358.0), b 0.616 m (0.616), J_s 71.2 kg m^2 (73.7: the assumed height),
+static travel 66.1 / 96.5 mm (65.6 / 95.9); on 120 s rides over classes A-C at 12 m/s
+the paper, sport and touring bikes with a passenger or passenger + luggage (105 kg)
+give +1.8 ... +2.6 kg too much (0.5-0.8 mm too much travel: the potentiometers' 0.5
+mm offset is 1.7 kg on the paper bike) and the position within 0.015 m; rider only
++1 ... +2 kg.
 """
 from __future__ import annotations
 
