@@ -48,7 +48,14 @@ nominal's missing payload had hidden the IMU's noise), robust both 87.9 -> 92.8 
 ``"ideal"`` unchanged (fitted payload +0.2 kg).  The share of distance classified does
 not change (86-90 %).  ``"oracle"`` scores within about 1 point of ``"calibrated"``
 everywhere: the payload is found; the deflections' remaining errors in ``"all"`` (one
-class smoother on B-E) are not the payload's.
+class smoother on B-E) are not the payload's.  Ablation on tuning seeds 9202-9205
+("ml", deflections, calibrated vehicle, the world ``"all"`` with one thing taken out):
+all 94.3 %; the potentiometers' causal 30 Hz Butterworth anti-alias filter replaced by
+the delay-compensated FIR 97.3 % (with the nominal vehicle 97.2 %); without the sensor
+errors 97.2 %, without friction 96.3 %, without the contact patch 96.0 %; without
+quantisation, noise, end stops, lift-off, progressive springs or damper asymmetry
+93.5-94.8 % -- the sensor filter, which the estimator's transfer functions lack, is the
+largest remaining cause.
 
 Tracks
 ------
