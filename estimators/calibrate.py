@@ -83,7 +83,9 @@ Measured on the reality twin (every effect on; truth: the payload variants of
 ``models.twin.vehicles`` and the twin's static equilibrium): on the 400 s A-H ramp ride
 of tuning seed 9201 with a passenger (75 kg at 0.30 m) 77.0 +- 0.4 kg at 0.31 m, m_s
 360.0 kg (twin 358.0), b 0.616 m (0.616), J_s 71.2 kg m^2 (73.7: the assumed height),
-static travel 66.1 / 96.5 mm (65.6 / 95.9); on 120 s rides over classes A-C at 12 m/s
+static travel 66.1 / 96.5 mm (65.6 / 95.9); over the ramp rides of the eight tuning
+seeds 9201-9208 73.0 ... 77.1 kg (standard deviation 1.4 kg, the reported standard
+errors 0.4 ... 2.7 kg) at 0.30 ... 0.35 m; on 120 s rides over classes A-C at 12 m/s
 the paper, sport and touring bikes with a passenger or passenger + luggage (105 kg)
 give +1.8 ... +2.6 kg too much (0.5-0.8 mm too much travel: the potentiometers' 0.5
 mm offset is 1.7 kg on the paper bike) and the position within 0.015 m; rider only
