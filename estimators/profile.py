@@ -155,7 +155,7 @@ import numpy as np
 
 from roadclass.models import iso8608
 from roadclass.models.channels import model_output_of
-from roadclass.models.checks import positive_fields
+from roadclass.models.checks import positive, positive_fields
 from roadclass.models.constants import G_N
 from roadclass.models.twin.params import TyreParams
 from roadclass.models.vehicle import OUTPUTS, FullVehicleModel, TransferStack, VehicleParams
@@ -164,6 +164,7 @@ __all__ = [
     "VARIANTS",
     "VALIDITY_CHECKS",
     "VALIDITY_REASONS",
+    "BOUND_CHECKS",
     "SENSOR_OUTPUTS",
     "ProfileParams",
     "Classification",
@@ -172,6 +173,9 @@ __all__ = [
     "classify_log",
     "class_distance_summary",
     "tyre_contact_length",
+    "ContactFit",
+    "CONTACT_GRID",
+    "fit_contact_length",
     "hold_options",
 ]
 
@@ -182,6 +186,9 @@ VARIANTS: tuple[str, ...] = ("paper", "improved", "ml", "robust")
 VALIDITY_REASONS: dict[str, str] = {"lift_off": "lift-off", "travel": "travel limit", "clipping": "clipped",
                                     "speed_change": "speed change", "impulsive": "impulsive"}
 VALIDITY_CHECKS: tuple[str, ...] = tuple(VALIDITY_REASONS)
+#: Validity checks whose buffers read too smooth (the stroke, the signal or its peaks are
+#: cut), so that their estimate is a lower bound of the class (``ProfileParams.bounds``).
+BOUND_CHECKS: tuple[str, ...] = ("lift_off", "travel", "clipping", "impulsive")
 
 #: Canonical log channel -> model output it is the measurement of.
 SENSOR_OUTPUTS: dict[str, str] = model_output_of()
@@ -281,6 +288,23 @@ class ProfileParams:
     clip_run : int
         ``"clipping"``: this many consecutive equal samples at a sensor's buffer
         maximum or minimum (default 5, 50 ms at 100 Hz).
+    bounds : bool
+        Buffers rejected by a check of ``BOUND_CHECKS`` (lift-off, travel limit,
+        clipping, impulsive) are still estimated, from the spring deflection sensors
+        only, and their class is reported as a lower bound,
+        ``Classification.at_least`` ("at least F"), the buffer itself staying
+        unclassified with its reason (default True; only with ``validity``; no bound
+        without a deflection sensor).  Why a bound: the wheel's stroke is cut at
+        top-out or at the bump stop and a saturated sensor cuts the signal, which
+        removes response power the linear model would have, so the road reads smoother
+        than it is.  Not from the IMU: the impacts on the stops add power to the body's
+        acceleration and pitch rate (on the twin's end-stop world, tuning seeds
+        9201-9202, an IMU bound was wrong for 158 of 500 buffers).  Measured on the
+        twin's tuning seeds 9201-9202, ``"ml"``, hold options: all effects, the bound
+        held for 441 of 444 buffers; the end-stop world alone (deflections about the
+        equilibrium), 362 of 386 -- there the bump stop's impact sometimes reads one
+        class rougher.  A bound is a statement about the true class, scored as such
+        (``bounds right`` in the realistic validation), not a classification.
     line_mask : bool
         Leave out narrow spectral lines (the engine's firing frequency in an IMU, which
         the road model does not know; corrected variants): a bin whose G_d(n0) estimate
@@ -325,6 +349,7 @@ class ProfileParams:
     kurtosis_max: float = 6.0
     speed_change_max: float = 0.5
     clip_run: int = 5
+    bounds: bool = True
     line_mask: bool = False
     line_ratio: float = 40.0
 
@@ -390,6 +415,11 @@ class Classification:
     gd_n0 : float
         Roughness coefficient estimate G_d(n0) [m^3] (``"ml"``; for the band variants
         the geometric mean of the band values brought to n0 along the ISO slope).
+        For a bounded buffer (``at_least``) the estimate behind the bound.
+    at_least : str or None
+        For a buffer left unclassified by a check of ``BOUND_CHECKS``: the class its
+        estimate gives, a lower bound of the true class ("at least F";
+        ``ProfileParams.bounds``).  None otherwise.
     """
 
     t_start: float
@@ -401,6 +431,7 @@ class Classification:
     road_class: str | None
     reason: str | None
     gd_n0: float = float("nan")
+    at_least: str | None = None
 
     def to_dict(self) -> dict:
         d = dataclasses.asdict(self)
@@ -532,6 +563,7 @@ class _Core:
         self.sag = {"defl_front": vp.m_s * G_N * vp.b / vp.p / vp.k_ft,
                     "defl_rear": vp.m_s * G_N * (vp.p - vp.b) / vp.p / vp.k_rr}
         self.travel = {"defl_front": config.travel_front, "defl_rear": config.travel_rear}
+        self._bound_sensor = np.array([s in self.sag for s in config.sensors])
 
     def h2(self, vbar: np.ndarray) -> np.ndarray:
         """|H(f_k, v̄)|² for each buffer: (B, n_sensors, nf); bilinear from the stack
@@ -569,6 +601,8 @@ class _Core:
             with np.errstate(invalid="ignore", divide="ignore"):
                 for check, mask in self._validity(speed, vbar, resp).items():
                     reason[mask] = VALIDITY_REASONS[check]
+        bound_reasons = ([VALIDITY_REASONS[c] for c in BOUND_CHECKS if c in cfg.validity]
+                         if cfg.bounds and self._bound_sensor.any() else [])
         for mask, why in ((vbar > self.stack.speeds[-1], "speed outside stack"),
                           (vbar < cfg.v_min, "speed below v_min"),
                           (negative, "negative speed"),
@@ -577,20 +611,29 @@ class _Core:
                           (~finite, "non-finite samples")):
             reason[mask] = why  # later entries win: the most basic fault is reported
         ok = np.equal(reason, None)
+        # a buffer whose final reason is a bound check is estimated too (a lower bound)
+        bounded = np.isin(reason, bound_reasons) if bound_reasons else np.zeros(B, dtype=bool)
         band = np.full((B, 10), np.nan)
         nb = np.zeros(B, dtype=np.int16)
         gd = np.full(B, np.nan)
         cls = np.full(B, -1, dtype=np.int8)
-        if ok.any():
-            b_band, b_nb, b_gd, b_cls = self._estimate(vbar[ok], resp[ok], sensor_ok[ok])
-            band[ok], nb[ok], gd[ok], cls[ok] = b_band, b_nb, b_gd, b_cls
-            sub = reason[ok]
-            sub[b_cls < 0] = "too few bands"
-            reason[ok] = sub
+        bound = np.full(B, -1, dtype=np.int8)
+        est = ok | bounded
+        if est.any():
+            use = sensor_ok.copy()
+            use[bounded] &= self._bound_sensor[None, :]  # a bound from the suspension's travel only
+            b_band, b_nb, b_gd, b_cls = self._estimate(vbar[est], resp[est], use[est])
+            band[est], nb[est], gd[est] = b_band, b_nb, b_gd
+            cls[est] = np.where(ok[est], b_cls, -1)
+            bound[est] = np.where(bounded[est], b_cls, -1)
+            sub = reason[est]
+            sub[ok[est] & (b_cls < 0)] = "too few bands"
+            reason[est] = sub
         with np.errstate(invalid="ignore"):
             dist = np.where(np.isfinite(vbar) & (vbar > 0), vbar * (self.n / cfg.fs), 0.0)
         return {"t_start": time[:, 0].copy(), "t_end": time[:, -1].copy(), "mean_speed": vbar, "distance": dist,
-                "band_psd": band, "n_bands": nb, "class_index": cls, "reason": reason, "gd_n0": gd}
+                "band_psd": band, "n_bands": nb, "class_index": cls, "reason": reason, "gd_n0": gd,
+                "bound_index": bound}
 
     def _lines(self, value: np.ndarray, usable: np.ndarray) -> np.ndarray:
         """Bins (B, S, nf) of narrow spectral lines (``line_mask``): value_k above
@@ -672,7 +715,7 @@ class _Core:
         num = np.bincount(f, wv * value[m], minlength=B * 10).reshape(B, 10)
         q = None
         if self.opts["expected"]:
-            q = np.bincount(f, wv * wv, minlength=B * 10)
+            q = np.bincount(f, wv * wv, minlength=B * 10).astype(float)  # int64 when no bin is used
             r1, r2 = self.rho
             for lag, r in ((1, r1), (2, r2)):
                 if r:
@@ -787,6 +830,34 @@ class _Core:
         out = G[:, 0, 0]
         return np.where(out > 0, out, np.nan)
 
+    def contact_nll(self, vbar: np.ndarray, resp: np.ndarray, lengths: np.ndarray, reference: float) -> np.ndarray:
+        """Whittle negative log-likelihood summed over B buffers (every sensor taking
+        part) for each contact length of ``lengths`` [m], on the bins with
+        n ``reference`` <= ``contact_cut`` (:func:`fit_contact_length`)."""
+        cfg = self.cfg
+        x = resp - resp.mean(axis=2, keepdims=True)
+        X = np.fft.rfft(x * self.win, axis=2)
+        P = (X.real**2 + X.imag**2) * self.scale
+        H2 = self.h2(vbar)
+        E = self.expected(vbar)
+        n = self.f[None, :] / vbar[:, None]
+        sel = (self.f_usable[None, None, :] & (H2 >= cfg.h2_floor * H2.max(axis=2, keepdims=True))
+               & ((n >= iso8608.BAND_MIN) & (n <= iso8608.BAND_MAX)
+                  & (n * reference <= cfg.contact_cut))[:, None, :])
+        if cfg.line_mask:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                sel &= ~self._lines(P / E, sel)
+        K = sel.sum((1, 2))
+        out = np.empty(lengths.size)
+        for j, L in enumerate(lengths):
+            Ek = E * (np.sinc(n * L) ** 2)[:, None, :]
+            Ez = np.where(sel, Ek, 1.0)
+            G = np.where(sel, P / Ez, 0.0).sum((1, 2)) / np.maximum(K, 1)
+            with np.errstate(divide="ignore"):
+                nll = np.log(Ez).sum((1, 2)) + K * np.log(np.where(G > 0, G, 1.0)) + K
+            out[j] = float(nll[(K > 0) & (G > 0)].sum())
+        return out
+
     @staticmethod
     def _gamma_median(k: np.ndarray) -> np.ndarray:
         """Median of Gamma(k, 1/k) -- a weighted mean of k independent exponential
@@ -821,10 +892,11 @@ class ProfileResult(Sequence):
 
     Columns (``.columns``): t_start, t_end [s], mean_speed [m/s], distance [m],
     band_psd (n, 10) [m^3], n_bands, class_index (-1 = not classified), reason,
-    gd_n0 [m^3].
+    gd_n0 [m^3], bound_index (class index of ``at_least``, -1 = none).
     """
 
-    _KEYS = ("t_start", "t_end", "mean_speed", "distance", "band_psd", "n_bands", "class_index", "reason", "gd_n0")
+    _KEYS = ("t_start", "t_end", "mean_speed", "distance", "band_psd", "n_bands", "class_index", "reason", "gd_n0",
+             "bound_index")
 
     def __init__(self, parts: Sequence[dict] = ()):
         parts = [p for p in parts if len(p["t_start"])]
@@ -834,6 +906,7 @@ class ProfileResult(Sequence):
             self.columns = {k: np.empty((0, 10) if k == "band_psd" else 0) for k in self._KEYS}
             self.columns["reason"] = np.empty(0, dtype=object)
             self.columns["class_index"] = np.empty(0, dtype=np.int8)
+            self.columns["bound_index"] = np.empty(0, dtype=np.int8)
 
     def __len__(self) -> int:
         return int(self.columns["t_start"].size)
@@ -841,10 +914,11 @@ class ProfileResult(Sequence):
     def _row(self, i: int) -> Classification:
         c = self.columns
         k = int(c["class_index"][i])
+        b = int(c["bound_index"][i])
         return Classification(float(c["t_start"][i]), float(c["t_end"][i]), float(c["mean_speed"][i]),
                               float(c["distance"][i]), tuple(float(x) for x in c["band_psd"][i]),
                               int(c["n_bands"][i]), iso8608.ROAD_CLASSES[k] if k >= 0 else None,
-                              c["reason"][i], float(c["gd_n0"][i]))
+                              c["reason"][i], float(c["gd_n0"][i]), iso8608.ROAD_CLASSES[b] if b >= 0 else None)
 
     def __getitem__(self, i):
         if isinstance(i, slice):
@@ -868,13 +942,21 @@ class ProfileResult(Sequence):
         d["total"] = float(sum(d.values()))
         return d
 
+    def bound_distance(self) -> dict:
+        """Of the unclassified distance, the part with a lower bound: distance per
+        ``at_least`` class A-H [m] (zeros without ``ProfileParams.bounds``)."""
+        c = self.columns
+        return {name: float(c["distance"][c["bound_index"] == i].sum()) for i, name in enumerate(iso8608.ROAD_CLASSES)}
+
     def to_dicts(self) -> list:
         """One dict per buffer (:meth:`Classification.to_dict`)."""
         return [r.to_dict() for r in self]
 
     def to_dict(self) -> dict:
-        """``class_distance`` (:meth:`class_distance` [m]) and ``buffers`` (:meth:`to_dicts`)."""
-        return {"class_distance": self.class_distance(), "buffers": self.to_dicts()}
+        """``class_distance`` (:meth:`class_distance` [m]), ``bound_distance``
+        (:meth:`bound_distance` [m]) and ``buffers`` (:meth:`to_dicts`)."""
+        return {"class_distance": self.class_distance(), "bound_distance": self.bound_distance(),
+                "buffers": self.to_dicts()}
 
 
 class ProfileEstimator:
@@ -1034,7 +1116,8 @@ class ProfileEstimator:
         cols = {"t_start": part[0, :1].copy(), "t_end": part[0, -1:].copy(), "mean_speed": np.array([v]),
                 "distance": np.array([dist]), "band_psd": np.full((1, 10), np.nan),
                 "n_bands": np.zeros(1, dtype=np.int16), "class_index": np.full(1, -1, dtype=np.int8),
-                "reason": np.array(["incomplete buffer"], dtype=object), "gd_n0": np.full(1, np.nan)}
+                "reason": np.array(["incomplete buffer"], dtype=object), "gd_n0": np.full(1, np.nan),
+                "bound_index": np.full(1, -1, dtype=np.int8)}
         self._fill = 0
         self._record(cols)
         self.latest = ProfileResult([cols])
@@ -1046,6 +1129,144 @@ class ProfileEstimator:
         d = dict(self._totals)
         d["total"] = float(sum(d.values()))
         return d
+
+
+@dataclass(frozen=True)
+class ContactFit:
+    """Result of :func:`fit_contact_length`.
+
+    Attributes
+    ----------
+    contact_length : float
+        Fitted effective contact length L [m] (for ``ProfileParams.contact_length``).
+    grid : tuple of float
+        Candidate lengths [m].
+    nll : tuple of float
+        Negative log-likelihood of each candidate, relative to the best [-].
+    interval : tuple of float
+        Candidates within the likelihood-ratio bound of 95 % (Δ NLL <= 1.92, the
+        bins' correlation accounted for) [m]: (lowest, highest).
+    n_buffers : int
+        Buffers that entered the fit.
+    at_edge : bool
+        The best candidate is the largest of the grid (the fit wants more: widen it).
+    """
+
+    contact_length: float
+    grid: tuple
+    nll: tuple
+    interval: tuple
+    n_buffers: int
+    at_edge: bool
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+#: Default candidates of :func:`fit_contact_length` [m]: point contact to twice the
+#: static contact length of a large touring tyre.
+CONTACT_GRID: tuple = tuple(round(0.02 * i, 2) for i in range(16))
+
+
+def fit_contact_length(logs, params: ProfileParams | None = None, model: FullVehicleModel | None = None,
+                       grid=CONTACT_GRID, reference: float = 0.2) -> ContactFit:
+    """Fit the tyre's effective contact length L from rides (beyond the paper; issue 9
+    part 3, "adapting to the real vehicle"): the L whose contact filter |sinc(n L)|²
+    makes the spectra of every buffer most likely under the estimator's model.
+
+    Method: for each candidate L and each buffer that the estimator would classify
+    (``params``' validity checks applied), the Whittle negative log-likelihood of the
+    usable bins, NLL = Σ_k [ln(G E_k(L)) + P_k / (G E_k(L))], with the buffer's road
+    level G profiled out (its maximum-likelihood value, the mean of P_k / E_k(L));
+    summed over buffers and sensors.  The bins are the same for every candidate, so
+    the sums compare: those of the ``"ml"`` classifier with n ``reference`` <=
+    ``contact_cut`` (n <= 2.2 cycles/m by default).  The best grid point is refined by a
+    parabola through it and its neighbours.  The road's level G cancels, so a ride
+    over any roads will do; its shape is assumed ISO (w = 2), as by the classifier.
+
+    The fitted L is *effective*: whatever removes the road's short wavelengths from
+    the response in the same way -- the tyre's envelope, but also a sensor's low-pass
+    filter or fork friction -- ends up in it, which is what the estimator needs.  Fit
+    it on a ride other than the ones it will classify (``roadclass calibrate``).
+
+    Only the spring deflection sensors of ``params`` enter the fit when it has any:
+    in an IMU the gravity projection, fork friction and the engine add power at high
+    frequencies that the fit then reads as "no contact filter" (on the twin's tuning
+    seeds 9203-9204, all effects: IMU fit 0.000 m, deflections 0.215 m; the IMU's
+    accuracy with the IMU fit 61.6 % against 79.0 % with the static 0.158 m).  An
+    IMU-only fit is possible but not to be trusted in a world with those effects.
+
+    Parameters
+    ----------
+    logs : mapping or sequence of mappings
+        Signals as for :func:`classify_log` (``time``, ``speed`` and the sensors).
+    params : ProfileParams, optional
+        Estimator settings (a corrected variant; default ``"ml"`` with both
+        deflections); ``contact_length`` is ignored.
+    model : FullVehicleModel, optional
+        The vehicle model (default: Table 2).
+    grid : sequence of float
+        Candidate lengths L >= 0 [m], at least three, increasing.
+    reference : float
+        Length [m] that sets the bins (above).  More bins (a shorter reference) see
+        more of the filter but also more of what the linear model misses; 0.2 m was
+        chosen on the twin's tuning seeds 9203-9204: the contact-patch world's fit is
+        0.141 m there (the twin's mean static length 0.158 m; a 0.01 m reference gives
+        0.150 m, 0.3 m gives 0.092 m), the point-contact worlds give 0.000-0.031 m.
+
+    Returns
+    -------
+    ContactFit
+    """
+    positive("fit_contact_length: reference", reference, "m")
+    cfg = params or ProfileParams(variant="ml")
+    if not _VARIANT_DEFAULTS[cfg.variant]["expected"]:
+        raise ValueError(f"fit_contact_length: needs a corrected variant (improved, ml, robust), got {cfg.variant!r}")
+    g = np.asarray(grid, dtype=float)
+    if g.ndim != 1 or g.size < 3 or not np.all(np.isfinite(g)) or g[0] < 0 or np.any(np.diff(g) <= 0):
+        raise ValueError(f"fit_contact_length: grid must hold >= 3 increasing lengths >= 0 m, got {grid!r}")
+    if isinstance(logs, Mapping):
+        logs = [logs]
+    model = model or FullVehicleModel()
+    defl = tuple(s for s in cfg.sensors if SENSOR_OUTPUTS[s].startswith("s_"))
+    core = _core_for(dataclasses.replace(cfg, contact_length=0.0, bounds=False, sensors=defl or cfg.sensors), model)
+    cfg = core.cfg
+    n = core.n
+    total = np.zeros(g.size)
+    used = 0
+    for sig in logs:
+        chans = ("time", "speed") + tuple(cfg.sensors)
+        missing = [c for c in chans if c not in sig]
+        if missing:
+            raise ValueError(f"fit_contact_length: missing channel(s) {', '.join(missing)}")
+        a = np.vstack([np.asarray(sig[c], dtype=float) for c in chans])
+        nb = a.shape[1] // n
+        if nb == 0:
+            continue
+        blk = a[:, :nb * n].reshape(a.shape[0], nb, n).transpose(1, 0, 2)
+        cols = core.classify(blk[:, 0, :], blk[:, 1, :], blk[:, 2:, :])
+        keep = cols["class_index"] >= 0  # buffers the estimator classifies (every check passed)
+        if not keep.any():
+            continue
+        total += core.contact_nll(cols["mean_speed"][keep], blk[keep, 2:, :], g, reference)
+        used += int(keep.sum())
+    if used == 0:
+        raise ValueError("fit_contact_length: no buffer the estimator would classify (too short, too slow, "
+                         "or every buffer failed a check)")
+    i = int(np.argmin(total))
+    best = float(g[i])
+    if 0 < i < g.size - 1:  # parabola through the minimum and its neighbours
+        x, y = g[i - 1:i + 2], total[i - 1:i + 2]
+        den = (x[0] - x[1]) * (x[0] - x[2]) * (x[1] - x[2])
+        a2 = (x[2] * (y[1] - y[0]) + x[1] * (y[0] - y[2]) + x[0] * (y[2] - y[1])) / den
+        b2 = (x[2] ** 2 * (y[0] - y[1]) + x[1] ** 2 * (y[2] - y[0]) + x[0] ** 2 * (y[1] - y[2])) / den
+        if a2 > 0:
+            best = float(np.clip(-b2 / (2 * a2), x[0], x[2]))
+    rel = total - total[i]
+    r1, r2 = core.rho
+    within = g[rel <= 1.92 * (1 + 2 * r1 + 2 * r2)]  # chi2(1) 95 %, correlated bins count less
+    return ContactFit(best, tuple(float(v) for v in g), tuple(float(v) for v in rel),
+                      (float(within.min()), float(within.max())), used, bool(i == g.size - 1))
 
 
 def tyre_contact_length(vehicle: VehicleParams, radius_front: float = 0.325, radius_rear: float = 0.318) -> float:

@@ -162,15 +162,21 @@ def score_ride(ride: Ride, buffer_s: float, variant: str, sensors: Sequence[str]
     cm = confusion_matrix(truth, pred)
     sc = class_scores(cm)
     unclassified = {}
-    for r in res:
+    bounds = {"n": 0, "right": 0, "distance_m": 0.0}  # lower bounds of rejected buffers (at_least)
+    classes = list(iso8608.ROAD_CLASSES)
+    for r, t in zip(res, truth):
         if r.road_class is None:
             unclassified[r.reason] = unclassified.get(r.reason, 0) + 1
+            if r.at_least is not None and t is not None:
+                bounds["n"] += 1
+                bounds["right"] += int(classes.index(t) >= classes.index(r.at_least))
+                bounds["distance_m"] += r.distance
     rt = reaction_times(ride.change_times, ride.change_classes, [r.t_end for r in res], pred)
     dist = class_distance_summary(res)
     return {
         "seed": ride.seed, "variant": variant, "buffer_s": buffer_s,
         "confusion": cm.tolist(), **sc.to_dict(),
-        "n_buffers": len(res), "unclassified": unclassified,
+        "n_buffers": len(res), "unclassified": unclassified, "bounds": bounds,
         # keyed by the class entered at each change: time to its first correct buffer [s]
         "reaction_time_s": dict(zip(ride.change_classes, rt)),
         "class_distance_est_m": dist, "class_distance_true_m": ride.true_distance,

@@ -380,9 +380,14 @@ def pooled_scores(per_ride: list) -> dict:
     est = {k: float(sum(r["class_distance_est_m"][k] for r in per_ride)) for k in per_ride[0]["class_distance_est_m"]}
     true = {k: float(sum(r["class_distance_true_m"][k] for r in per_ride)) for k in per_ride[0]["class_distance_true_m"]}
     classified = float(sum(est[c] for c in iso8608.ROAD_CLASSES))
+    nb = {k: sum(r.get("bounds", {}).get(k, 0) for r in per_ride) for k in ("n", "right", "distance_m")}
     return {
         "accuracy": agg["accuracy"], "ci95": agg["ci95"], "n": n,
         "share_classified": 1.0 - est["unclassified"] / est["total"] if est["total"] > 0 else float("nan"),
+        # lower bounds ("at least F") of buffers rejected by a validity check: share of the
+        # distance, and how many held (true class >= bound)
+        "share_bounded": nb["distance_m"] / est["total"] if est["total"] > 0 else float("nan"),
+        "bounds": {"n": int(nb["n"]), "right": int(nb["right"])},
         "bias_classes": float(((j - i) * cm).sum() / n) if n else float("nan"),
         "errors_2plus": int(cm[np.abs(i - j) >= 2].sum()),
         "max_class_error": agg["max_class_error"],
@@ -560,7 +565,7 @@ def run(config, seeds=None, out=None, progress=True, *, quick=False, worlds=None
             t0 = time.perf_counter()
             opts = dict(profile_options or {})
             if opts.get("absolute_travel") == "world":
-                opts["absolute_travel"] = world_params(world, _catalogue(scn)[1]).sensors.absolute_travel
+                opts["absolute_travel"] = world_params(world, catalogue(scn)[1]).sensors.absolute_travel
             for (v, sname), rs in score_rows([r for r, _ in rides], scn, model, opts).items():
                 cells.setdefault((world, track, v, sname), []).extend(rs)
             timing["score_s"] += time.perf_counter() - t0

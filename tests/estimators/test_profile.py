@@ -418,3 +418,65 @@ def test_hold_options_build_valid_params():
     cfg = ProfileParams(variant="ml", **o)
     assert cfg.contact_length == tyre_contact_length(VehicleParams()) and cfg.absolute_travel and cfg.line_mask
     assert cfg.validity == VALIDITY_CHECKS
+
+
+# --- lower bounds of rejected buffers ------------------------------------------------------
+
+def test_a_rejected_buffer_keeps_its_estimate_as_a_lower_bound():
+    """The lift-off buffer stays unclassified with its reason; its ``at_least`` is the
+    class the deflections give with the check off; the other buffers carry none."""
+    log = synthetic_log()
+    t = log["time"][100:200]
+    log["defl_front"][100:200] = 0.070 * np.sin(2 * np.pi * 2 * t)  # top-out (see above)
+    res = classify_log(log, variant="ml", validity=("lift_off",))
+    free = classify_log(log, variant="ml")
+    assert res[1].road_class is None and res[1].reason == "lift-off"
+    assert res[1].at_least is not None and res[1].at_least == free[1].road_class
+    assert all(r.at_least is None for i, r in enumerate(res) if i != 1)
+    bd = res.bound_distance()
+    assert bd[res[1].at_least] == pytest.approx(res[1].distance) and sum(bd.values()) == pytest.approx(10.0)
+    off = classify_log(log, variant="ml", validity=("lift_off",), bounds=False)
+    assert off[1].at_least is None and sum(off.bound_distance().values()) == 0.0
+    assert res.to_dict()["buffers"][1]["at_least"] == res[1].at_least
+
+
+def test_no_bound_from_the_imu_nor_from_a_speed_change():
+    """Impacts on the stops add power to an IMU, so it gives no bound; a speed change
+    does not make the road read smoother, so it is no bound check."""
+    log = synthetic_log()
+    log["acc_body"][150:153] -= 9.0
+    log["speed"][300:400] = np.linspace(6.0, 14.0, 100)
+    imu = classify_log(log, variant="ml", validity=("lift_off",), sensors=("acc_body", "pitch_rate"))
+    assert imu[1].reason == "lift-off" and imu[1].at_least is None
+    sc = classify_log(log, variant="ml", validity=("speed_change",))
+    assert sc[3].reason == "speed change" and sc[3].at_least is None
+
+
+# --- fitted contact length ----------------------------------------------------------------
+
+@pytest.mark.parametrize("L", [0.0, 0.15])
+def test_fit_contact_length_recovers_the_box_filter(L):
+    """Rides over a road averaged over L (the box filter of ``enveloped_ride``, its PSD
+    |sinc(n L)|^2 G_d(n) by construction) at 5 and 10 m/s: the fit lands within 0.02 m
+    of L and its interval holds L."""
+    from roadclass.estimators.profile import fit_contact_length
+    logs = [enveloped_ride("E", v, 60.0, 320 + k, L) if L else
+            simulate(MODEL, generate_profile("E", v * 60.0 + 30.0, dx=0.01, seed=320 + k),
+                     constant_speed(v, 60.0)).signals() for k, v in enumerate((5.0, 10.0))]
+    fit = fit_contact_length(logs, ProfileParams(variant="ml"), MODEL)
+    assert abs(fit.contact_length - L) <= 0.02, fit
+    assert fit.interval[0] - 1e-9 <= L <= fit.interval[1] + 1e-9 or abs(fit.contact_length - L) < 0.01, fit
+    assert fit.n_buffers >= 100 and not fit.at_edge and min(fit.nll) == 0.0
+
+
+def test_fit_contact_length_refuses_what_it_cannot_fit(log_c15):
+    from roadclass.estimators.profile import fit_contact_length
+    with pytest.raises(ValueError, match="corrected variant"):
+        fit_contact_length(log_c15, ProfileParams(variant="paper"))
+    with pytest.raises(ValueError, match="grid"):
+        fit_contact_length(log_c15, ProfileParams(variant="ml"), grid=[0.1, 0.0, 0.2])
+    slow = {k: (np.full_like(v, 1.0) if k == "speed" else v) for k, v in log_c15.items()}
+    with pytest.raises(ValueError, match="no buffer"):
+        fit_contact_length(slow, ProfileParams(variant="ml"))
+    with pytest.raises(ValueError, match="missing channel"):
+        fit_contact_length({"time": log_c15["time"], "speed": log_c15["speed"]}, ProfileParams(variant="ml"))

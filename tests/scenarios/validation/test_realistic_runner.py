@@ -43,7 +43,7 @@ from roadclass.scenarios.validation.runners import runner
 
 ROW_KEYS = {"world", "track", "variant", "sensor_set", "sensors", "accuracy", "ci95", "n", "share_classified",
             "bias_classes", "errors_2plus", "max_class_error", "recall", "precision", "confusion",
-            "unclassified", "n_buffers", "distance_m"}
+            "unclassified", "n_buffers", "distance_m", "share_bounded", "bounds"}
 
 
 def scenario(**overrides) -> RealisticScenario:
@@ -254,3 +254,24 @@ def test_ideal_twin_scores_as_the_linear_world(tmp_path):
     # and run() gives the same numbers for the ideal world
     row = run(scn, progress=False).row("ideal", "ramp", "ml", "deflections")
     assert (row["n"], row["accuracy"]) == (twin["n"], twin["accuracy"])
+
+
+def test_hold_options_with_the_worlds_travel_sensors_give_bounds():
+    """``profile_options`` with ``absolute_travel = "world"``: each world's deflection
+    channels as its sensors give them (the all-effects world: absolute travel).  The
+    validity checks reject buffers; those with a bound are scored, and the bounded and
+    classified shares never exceed the whole."""
+    from roadclass.estimators.profile import hold_options
+    from roadclass.models.twin.vehicles import vehicle
+    opts = {**hold_options(vehicle("paper")[0]), "absolute_travel": "world"}
+    res = run(load_scenario("realistic"), quick=True, progress=False, worlds=["ideal", "all"],
+              profile_options=opts)
+    rows = [r for r in res.rows if r["sensor_set"] == "deflections"]
+    assert rows
+    for r in rows:
+        assert 0.0 <= r["share_bounded"] <= 1.0 - r["share_classified"] + 1e-12
+        assert 0 <= r["bounds"]["right"] <= r["bounds"]["n"] <= sum(r["unclassified"].values())
+    # the all-effects world rides into the stops on G and H: some buffers are bounded
+    assert sum(r["bounds"]["n"] for r in rows if r["world"] == "all") > 0
+    imu = [r for r in res.rows if r["sensor_set"] == "imu"]
+    assert all(r["bounds"]["n"] == 0 for r in imu)  # no bound from an IMU
