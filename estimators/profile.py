@@ -263,11 +263,14 @@ class ProfileParams:
         Checks of the model's validity (``VALIDITY_CHECKS``; default none): a buffer
         that fails one is not classified, with the check's reason (``VALIDITY_REASONS``),
         its distance kept.  See "Validity" in the module docstring.
-    absolute_travel : bool
+    absolute_travel : bool or "auto"
         The deflection channels carry absolute travel (compression from full extension,
         sag included, like a potentiometer) instead of the deflection about the static
-        equilibrium (extension positive, Eq. 27).  Only the ``"lift_off"`` and
-        ``"travel"`` checks read it (the spectra remove the mean).
+        equilibrium (extension positive, Eq. 27).  ``"auto"``: decided per buffer and
+        sensor -- absolute travel when the buffer's mean exceeds half the nominal sag
+        (absolute travel rides about the sag, 76 / 82 mm for Table 2; a deflection about
+        the equilibrium about 0).  Only the ``"lift_off"`` and ``"travel"`` checks read
+        it (the spectra remove the mean).
     travel_front, travel_rear : float
         Full suspension travel [m] (defaults: the R1200GS, 190 / 200 mm, the
         manufacturer's specification).
@@ -378,6 +381,9 @@ class ProfileParams:
                              f"valid: {', '.join(VALIDITY_CHECKS)}")
         positive_fields(self, ("travel_front", "travel_rear", "limit_margin", "free_fall_margin", "kurtosis_max",
                                "speed_change_max", "line_ratio"), _UNITS)
+        if not (isinstance(self.absolute_travel, bool) or self.absolute_travel == "auto"):
+            raise ValueError(f"ProfileParams.absolute_travel: must be True, False or 'auto', got "
+                             f"{self.absolute_travel!r}")
         if not (isinstance(self.clip_run, int) and self.clip_run >= 2):
             raise ValueError(f"ProfileParams.clip_run: must be an int >= 2, got {self.clip_run!r}")
         if self.speed_max <= self.v_min:
@@ -670,7 +676,10 @@ class _Core:
                     if name not in self.sag:
                         continue
                     x = resp[:, s, :]
-                    if cfg.absolute_travel:
+                    if cfg.absolute_travel == "auto":
+                        absolute = x.mean(1, keepdims=True) > 0.5 * self.sag[name]
+                        travel = np.where(absolute, x, self.sag[name] - x)
+                    elif cfg.absolute_travel:
                         travel = x  # compression from full extension
                     else:  # extension about the static equilibrium -> compression from full extension
                         travel = self.sag[name] - x
@@ -1295,14 +1304,15 @@ def tyre_contact_length(vehicle: VehicleParams, radius_front: float = 0.325, rad
                   + TyreParams.contact_length(radius_rear, w_r, vehicle.k_T))
 
 
-def hold_options(vehicle: VehicleParams, absolute_travel: bool = False, **tyre) -> dict:
+def hold_options(vehicle: VehicleParams, absolute_travel: bool | str = False, **tyre) -> dict:
     """The ``ProfileParams`` fields for a real bike (issue 9 part 3): the tyre's contact
     filter of ``vehicle`` (:func:`tyre_contact_length`, ``tyre``: its radii), every
     validity check and the spectral-line mask.  ``absolute_travel``: the deflection
     channels carry absolute travel (a potentiometer).  Not the default: the paper's
     linear world has point contact and no travel limits (see the module docstring)."""
     return {"contact_length": tyre_contact_length(vehicle, **tyre), "validity": VALIDITY_CHECKS,
-            "absolute_travel": bool(absolute_travel), "line_mask": True}
+            "absolute_travel": absolute_travel if absolute_travel == "auto" else bool(absolute_travel),
+            "line_mask": True}
 
 
 def class_distance_summary(results: Sequence[Classification]) -> dict:

@@ -28,13 +28,14 @@ import numpy as np
 from roadclass.estimators.base import Estimator, Filter
 from roadclass.estimators.curves import CurveEstimator, CurveParams
 from roadclass.estimators.hilliness import HillinessEstimator, HillinessParams
-from roadclass.estimators.profile import ProfileEstimator, ProfileParams
+from roadclass.estimators.profile import ProfileEstimator, ProfileParams, hold_options
 from roadclass.estimators.slope import SlopeKalmanFilter, SlopeParams
 from roadclass.models.channels import CHANNELS
 from roadclass.models.iso8608 import ROAD_CLASSES
 from roadclass.models.vehicle import FullVehicleModel
 
-__all__ = ["Requirement", "Context", "EstimatorSpec", "REGISTRY", "channel_users", "edges_list", "merge_sections"]
+__all__ = ["Requirement", "Context", "EstimatorSpec", "REGISTRY", "channel_users", "edges_list", "merge_sections",
+           "profile_params"]
 
 
 @dataclass(frozen=True)
@@ -224,11 +225,25 @@ def merge_sections(parts: list, same: tuple = ()) -> dict:
 
 
 # ------------------------------------------------------------------------- profile
-def _profile_build(ctx: Context) -> ProfileEstimator:
+def profile_params(ctx: Context) -> ProfileParams:
+    """The profile estimator's settings of a pipeline run: the options' variant and
+    buffer, the log's sensors; with ``options.hold`` the real-bike options
+    (``estimators.profile.hold_options`` of the log's vehicle: validity checks with
+    lower bounds, the tyre's contact filter, the line mask; travel convention told
+    from the signals), ``options.contact_length`` [m] replacing the vehicle's static
+    contact length when given (a fitted one: ``roadclass calibrate``)."""
     o = ctx.options
-    params = ProfileParams(buffer_s=o.buffer_s, fs=o.fs, variant=o.variant,
-                           sensors=tuple(c for c in ctx.channels if c != "speed"))
-    return ProfileEstimator(params, FullVehicleModel(ctx.vehicle))
+    extra = {}
+    if getattr(o, "hold", False):
+        extra = hold_options(ctx.vehicle, absolute_travel="auto")
+        if getattr(o, "contact_length", None) is not None:
+            extra["contact_length"] = float(o.contact_length)
+    return ProfileParams(buffer_s=o.buffer_s, fs=o.fs, variant=o.variant,
+                         sensors=tuple(c for c in ctx.channels if c != "speed"), **extra)
+
+
+def _profile_build(ctx: Context) -> ProfileEstimator:
+    return ProfileEstimator(profile_params(ctx), FullVehicleModel(ctx.vehicle))
 
 
 def _profile_contribute(res, ctx: Context) -> dict:
@@ -240,11 +255,13 @@ def _profile_contribute(res, ctx: Context) -> dict:
     if res is not None:
         cols = res.columns
         cls = np.asarray(cols["class_index"], dtype=np.int8)
+        bound = np.asarray(cols["bound_index"], dtype=np.int8)
         reason = np.asarray(cols["reason"], dtype=object)
         if cls.size != nb:  # cannot happen: same samples, same buffers
             raise RuntimeError(f"profile buffers {cls.size} != odometer buffers {nb}")
     else:
         cls = np.full(nb, -1, dtype=np.int8)
+        bound = np.full(nb, -1, dtype=np.int8)
         reason = np.full(nb, "profile estimator not run (" + ctx.reason + ")", dtype=object)
     b["class_index"], b["reason"] = cls, reason
     sums = np.bincount(cls.astype(np.int64) + 1, weights=dist, minlength=len(ROAD_CLASSES) + 1)
@@ -252,8 +269,11 @@ def _profile_contribute(res, ctx: Context) -> dict:
     rcd["unclassified"] = float(sums[0])
     by_reason = {why: float(dist[(cls < 0) & (reason == why)].sum())
                  for why in sorted({r for r in reason if r is not None})}
+    # of the unclassified distance, the part whose class has a lower bound ("at least F")
+    bsum = np.bincount(bound.astype(np.int64) + 1, weights=dist, minlength=len(ROAD_CLASSES) + 1)
+    at_least = {c: float(bsum[i + 1]) for i, c in enumerate(ROAD_CLASSES)}
     return {"road_class_distance_m": rcd, "unclassified_by_reason_m": by_reason,
-            "segments": _runs(b, ctx.options.fs)}
+            "unclassified_at_least_m": at_least, "segments": _runs(b, ctx.options.fs)}
 
 
 def _runs(b: dict, fs: float) -> list[dict]:
@@ -283,7 +303,12 @@ def _runs(b: dict, fs: float) -> list[dict]:
 
 
 def _profile_describe(ctx: Context) -> dict:
-    return {"variant": ctx.options.variant, "buffer_s": ctx.options.buffer_s, "vehicle": ctx.vehicle.to_dict()}
+    d = {"variant": ctx.options.variant, "buffer_s": ctx.options.buffer_s, "vehicle": ctx.vehicle.to_dict()}
+    if getattr(ctx.options, "hold", False):
+        p = profile_params(ctx)
+        d["hold"] = {"validity": list(p.validity), "contact_length_m": p.contact_length, "line_mask": p.line_mask,
+                     "absolute_travel": p.absolute_travel, "bounds": p.bounds}
+    return d
 
 
 # -------------------------------------------------------------------------- curves
@@ -380,7 +405,7 @@ REGISTRY: dict[str, EstimatorSpec] = {s.name: s for s in (
         "profile",
         (Requirement("sensors", ("speed",), any_of=("defl_front", "defl_rear", "acc_body", "pitch_rate")),),
         build=_profile_build, contribute=_profile_contribute, describe=_profile_describe,
-        sections=("road_class_distance_m", "unclassified_by_reason_m", "segments")),
+        sections=("road_class_distance_m", "unclassified_by_reason_m", "unclassified_at_least_m", "segments")),
     EstimatorSpec(
         "curves", (Requirement("roll", ("speed", "roll")),),
         build=lambda ctx: CurveEstimator(_curve_params(ctx)), contribute=_curves_contribute,

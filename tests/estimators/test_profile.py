@@ -480,3 +480,23 @@ def test_fit_contact_length_refuses_what_it_cannot_fit(log_c15):
         fit_contact_length(slow, ProfileParams(variant="ml"))
     with pytest.raises(ValueError, match="missing channel"):
         fit_contact_length({"time": log_c15["time"], "speed": log_c15["speed"]}, ProfileParams(variant="ml"))
+
+
+def test_auto_travel_tells_absolute_travel_from_deflection():
+    """``absolute_travel="auto"`` gives the checks' reasons of the right convention on
+    both logs: absolute travel (riding about 80 mm, above half the sag) and the
+    deflection about the equilibrium (about 0)."""
+    rel = synthetic_log()
+    t = rel["time"][100:200]
+    rel["defl_front"][100:200] = 0.070 * np.sin(2 * np.pi * 2 * t)
+    ab = synthetic_log()
+    for ch in ("defl_front", "defl_rear"):
+        ab[ch] = ab[ch] + 0.08
+    ab["defl_front"][100:200] = 0.08 + 0.075 * np.sin(2 * np.pi * 2 * t)
+    ab["defl_front"][300:400] = 0.10 + 0.085 * np.sin(2 * np.pi * 2 * t)
+    checks = ("lift_off", "travel")
+    assert reasons(rel, validity=checks, absolute_travel="auto") == reasons(rel, validity=checks)
+    assert reasons(ab, validity=checks, absolute_travel="auto") == reasons(ab, validity=checks, absolute_travel=True)
+    assert reasons(ab, validity=checks, absolute_travel=True) != reasons(ab, validity=checks)
+    with pytest.raises(ValueError, match="absolute_travel"):
+        ProfileParams(absolute_travel="yes")
