@@ -104,7 +104,8 @@ import numpy as np
 
 from roadclass.models.checks import positive_fields
 from roadclass.models.constants import G_N
-from roadclass.models.vehicle import VehicleParams
+from roadclass.estimators.profile import VALIDITY_CHECKS, ContactFit, ProfileParams, fit_contact_length
+from roadclass.models.vehicle import FullVehicleModel, VehicleParams
 
 __all__ = ["SpringSpec", "CalibrationOptions", "CalibrationResult", "calibrate", "catalogue_nominal",
            "load_nominal", "REQUIRED_CHANNELS"]
@@ -191,6 +192,11 @@ class CalibrationOptions:
     payload_height : float
         Assumed height of the payload's centre of mass above the sprung COG [m], for the
         pitch inertia (default 0.3).
+    contact : bool
+        Also fit the tyre's effective contact length for the profile estimator
+        (``estimators.profile.fit_contact_length`` with the fitted vehicle, the ``"ml"``
+        variant, every validity check and the line mask, on the deflections; default
+        True).
     """
 
     absolute_travel: bool = True
@@ -202,9 +208,10 @@ class CalibrationOptions:
     extrapolate: bool = True
     min_buffers: int = 20
     payload_height: float = 0.3
+    contact: bool = True
 
     def __post_init__(self):
-        for name in ("absolute_travel", "extrapolate"):
+        for name in ("absolute_travel", "extrapolate", "contact"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"CalibrationOptions.{name}: must be true or false, got {getattr(self, name)!r}")
         positive_fields(self, ("buffer_s", "fs", "v_min", "accel_max", "smooth_share"),
@@ -254,6 +261,9 @@ class CalibrationResult:
     duration_s : float
         Length of the log [s].
     options : CalibrationOptions
+    contact : ContactFit or None
+        The fitted effective tyre contact length (``options.contact``; None when off or
+        when no buffer of the ride passes the estimator's checks).
     """
 
     vehicle: VehicleParams
@@ -273,6 +283,7 @@ class CalibrationResult:
     n_smooth: int
     duration_s: float
     options: CalibrationOptions = field(default_factory=CalibrationOptions)
+    contact: ContactFit | None = None
 
     def to_dict(self) -> dict:
         def num(v):
@@ -287,7 +298,8 @@ class CalibrationResult:
                 "payload_mass_kg": num(self.payload_mass), "payload_mass_se_kg": num(self.payload_mass_se),
                 "payload_x_from_rear_m": num(self.payload_x_from_rear), "payload_x_se_m": num(self.payload_x_se),
                 "n_buffers": self.n_buffers, "n_used": self.n_used, "n_smooth": self.n_smooth,
-                "duration_s": self.duration_s, "options": self.options.to_dict()}
+                "duration_s": self.duration_s, "options": self.options.to_dict(),
+                "contact": None if self.contact is None else self.contact.to_dict()}
 
     def summary(self) -> str:
         """A few lines for the terminal."""
@@ -303,14 +315,20 @@ class CalibrationResult:
             f"payload {self.payload_mass:+.1f} +- {self.payload_mass_se:.1f} kg{x}",
             f"m_s {n.m_s:g} -> {v.m_s:.1f} kg, b {n.b:g} -> {v.b:.3f} m, J_s {n.J_s:g} -> {v.J_s:.1f} kg m^2 "
             f"(payload {self.options.payload_height:g} m above the COG, assumed), k_ft {n.k_ft:g} -> {v.k_ft:.0f}, "
-            f"k_rr {n.k_rr:g} -> {v.k_rr:.0f} N/m"])
+            f"k_rr {n.k_rr:g} -> {v.k_rr:.0f} N/m"]
+            + ([] if self.contact is None else [
+                f"tyre contact length (effective, for the profile estimator) {1e3 * self.contact.contact_length:.0f} mm "
+                f"(95 % {1e3 * self.contact.interval[0]:.0f}-{1e3 * self.contact.interval[1]:.0f} mm, "
+                f"{self.contact.n_buffers} buffers" + (", at the grid's edge" if self.contact.at_edge else "") + ")"]))
 
     def to_toml(self) -> str:
         """The fitted vehicle as TOML: a ``[vehicle]`` table (``VehicleParams.from_toml``
         reads it), the springs of the fitted vehicle (``[springs.front]``,
         ``[springs.rear]``: the fitted static travel as the sag, where the rate is the
         fitted k -- what :func:`load_nominal` needs to calibrate from this file again)
-        and the fit's diagnostics (``[calibration]``, informative)."""
+        the profile estimator's fitted settings (``[estimator]``: ``contact_length``
+        [m], which ``roadclass analyze --vehicle`` reads) and the fit's diagnostics
+        (``[calibration]``, informative)."""
         lines = ["# Vehicle fitted by roadclass calibrate (estimators.calibrate): the nominal vehicle",
                  "# with the payload from the sag of the travel sensors.  SI units.", "[vehicle]"]
         lines += [f"{k} = {_toml_value(v)}" for k, v in self.vehicle.to_dict().items()]
@@ -319,6 +337,8 @@ class CalibrationResult:
             spec = dataclasses.replace(self.springs[e], sag=self.static_travel[e]).to_dict()
             lines += ["", f"[springs.{e}]"]
             lines += [f"{k} = {_toml_value(v)}" for k, v in spec.items()]
+        if self.contact is not None:
+            lines += ["", "[estimator]", f"contact_length = {_toml_value(self.contact.contact_length)}"]
         lines += ["", "[calibration]"]
         d = self.to_dict()
         for k in ("payload_mass_kg", "payload_mass_se_kg", "payload_x_from_rear_m", "payload_x_se_m",
@@ -598,8 +618,16 @@ def calibrate(signals: Mapping[str, np.ndarray], nominal: VehicleParams | None =
     except ValueError as exc:
         raise ValueError(f"calibrate: the fitted vehicle is implausible (payload {mass:+.1f} kg at "
                          f"{xp:.2f} m ahead of the rear axle): {exc}") from None
+    contact = None
+    if opts.contact:
+        cfg = ProfileParams(buffer_s=opts.buffer_s, fs=opts.fs, variant="ml", sensors=("defl_front", "defl_rear"),
+                            validity=VALIDITY_CHECKS, line_mask=True, absolute_travel=opts.absolute_travel)
+        try:
+            contact = fit_contact_length(signals, cfg, FullVehicleModel(vehicle))
+        except ValueError:  # no buffer passes the estimator's checks: no contact length to fit
+            contact = None
     return CalibrationResult(vehicle=vehicle, nominal=nominal, springs=dict(springs), static_travel=st,
                              static_travel_se=st_se, vibration_shift=shift, load_change=dW, load_change_se=dW_se,
                              payload_mass=mass, payload_mass_se=mass_se, payload_x_from_rear=xp, payload_x_se=xp_se,
                              n_buffers=int(used.size), n_used=n_used, n_smooth=n_smooth, duration_s=duration,
-                             options=opts)
+                             options=opts, contact=contact)

@@ -35,7 +35,9 @@ sag, travel and progression), the travel mode (absolute or about the equilibrium
 the world's sensors.  ``"oracle"`` -- the twin's own loaded vehicle (the payload known
 exactly; a diagnostic bound, not what a user has).  ``profile_options`` may give
 ``contact_length = "vehicle"``: the tyre contact length of the vehicle the estimator
-uses (``estimators.profile.tyre_contact_length``; a payload lengthens the patch).
+uses (``estimators.profile.tyre_contact_length``; a payload lengthens the patch), or
+``contact_length = "fitted"`` (with ``"calibrated"``): the effective contact length
+``calibrate`` fitted on the same calibration ride (``estimators.profile.fit_contact_length``).
 
 Measured once on the held-out seeds 9101-9102 (calibration ride: tuning seed 9201;
 ``estimators.profile.hold_options`` with ``absolute_travel = "world"`` and
@@ -616,7 +618,8 @@ def estimator_vehicle(scn: RealisticScenario, world: str, knowledge: str = "nomi
     nominal, springs = catalogue_nominal(scn.vehicle)
     fit = calibrate(ride.signals, nominal, springs, absolute_travel=tp.sensors.absolute_travel,
                     buffer_s=scn.buffer_s)
-    return fit.vehicle, {"vehicle": fit.vehicle.to_dict(), "seed": int(calibration_seed), "fit": fit.to_dict()}
+    return fit.vehicle, {"vehicle": fit.vehicle.to_dict(), "seed": int(calibration_seed), "fit": fit.to_dict(),
+                         "contact_length_m": None if fit.contact is None else fit.contact.contact_length}
 
 
 def _linear_sag(v) -> tuple[float, float]:
@@ -720,6 +723,12 @@ def run(config, seeds=None, out=None, progress=True, *, quick=False, worlds=None
                 opts["absolute_travel"] = world_params(world, catalogue(scn)[1]).sensors.absolute_travel
             if opts.get("contact_length") == "vehicle":
                 opts["contact_length"] = tyre_contact_length(models[world].params)
+            elif opts.get("contact_length") == "fitted":  # what calibrate fitted on the calibration ride
+                fitted = calibration.get(world, {}).get("contact_length_m")
+                if fitted is None:
+                    raise ValueError("profile_options contact_length='fitted' needs vehicle_knowledge='calibrated' "
+                                     "and a calibration ride whose buffers pass the checks")
+                opts["contact_length"] = fitted
             if opts.get("absolute_travel", False) is False and models[world].params != vehicle:
                 opts.update(_nominal_reference(opts, vehicle, models[world].params))
             for (v, sname), rs in score_rows([r for r, _ in rides], scn, models[world], opts).items():
