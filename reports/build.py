@@ -502,6 +502,7 @@ def _robustness(data: dict) -> Section | None:
         blocks.append(Table(f"Sensors '{sname}' ({', '.join(chans)}), tracks pooled", header, rows,
                             note="Accuracy (points against 'ideal'), share of the distance classified and bias per "
                                  "world and variant; 'k × 2+': k buffers off by two classes or more."))
+    blocks += _knowledge_tables(rob)
     trows = []
     for r in rob["rows"]:
         trows.append([r["world"], r["track"], f"'{r['variant']}'", r["sensor_set"], _pc(r["accuracy"], 1),
@@ -526,6 +527,50 @@ def _robustness(data: dict) -> Section | None:
                                  "travel from full extension, frames lost on the CAN bus."))
     blocks.append(Para(f"Wall time of this run: {rob['wall_time_s']:.1f} s.", "note"))
     return Section("robustness", "Robustness: the reality twin (issue 9)", blocks)
+
+
+def _knowledge_tables(rob: dict) -> list:
+    """What the estimator knows (issue 9 part 3): per sensor set, each world and variant
+    under each configuration of ``rob["configs"]`` -- accuracy, share classified and
+    the share with a lower bound (and how many bounds held)."""
+    cfgs = rob.get("configs") or []
+    if len(cfgs) < 2:
+        return []
+    out = [Para("What the estimator knows: " + "; ".join(f"'{c['name']}' = {c['label']}" for c in cfgs) + ". "
+                "A buffer rejected by a validity check (lift-off, travel limit, clipping, impulsive) stays "
+                "unclassified with its reason; with the deflections it keeps its estimate as a lower bound "
+                "(\"at least F\"), counted as bounded, not as classified.", "note")]
+    cal = next((c["calibration"] for c in cfgs if c.get("calibration")), {})
+    if cal:
+        out.append(Para("Calibration per world (ramp ride of tuning seed " +
+                        ", ".join(sorted({str(v["seed"]) for v in cal.values()})) + "): " + "; ".join(
+                            f"{w}: payload {v['payload_kg']:+.1f} kg, contact length "
+                            + ("–" if v["contact_length_m"] is None else f"{1e3 * v['contact_length_m']:.0f} mm")
+                            for w, v in cal.items()) + ".", "note"))
+    for ss in rob["sensor_sets"]:
+        sname = ss["name"]
+        header = ["World", "Variant"]
+        for c in cfgs:
+            header += [f"'{c['name']}' accuracy", f"'{c['name']}' classified + bounded"]
+        cells = {c["name"]: {(r["world"], r["variant"]): r for r in c["pooled"] if r["sensor_set"] == sname}
+                 for c in cfgs}
+        rows = []
+        for w in rob["worlds"]:
+            for v in rob["variants"]:
+                row = [w, f"'{v}'"]
+                for c in cfgs:
+                    r = cells[c["name"]][(w, v)]
+                    acc = _pc(r["accuracy"], 1) + (f", {r['errors_2plus']} × 2+" if r["errors_2plus"] else "")
+                    sb = r.get("share_bounded") or 0.0
+                    b = r.get("bounds") or {"n": 0, "right": 0}
+                    cl = _pc(r["share_classified"], 0) + (f" + {_pc(sb, 0)} ({b['right']}/{b['n']} held)" if b["n"] else "")
+                    row += [acc, cl]
+                rows.append(row)
+        out.append(Table(f"What the estimator knows, sensors '{sname}', tracks pooled", header, rows,
+                         note="Accuracy of the classified buffers ('k × 2+': errors of two classes or more); share "
+                              "of the distance classified + share bounded (bounds that held: true class at least "
+                              "the bound)."))
+    return out
 
 
 def _meta(data: dict) -> Section:

@@ -45,7 +45,7 @@ from pathlib import Path
 
 import numpy as np
 
-from roadclass.estimators.profile import ProfileParams, classify_log
+from roadclass.estimators.profile import ProfileParams, classify_log, hold_options
 from roadclass.estimators.slope import SlopeParams, estimate_slope
 from roadclass.models import iso8608
 from roadclass.models.iso8608 import ROAD_CLASSES
@@ -59,7 +59,7 @@ from roadclass.scenarios.validation.config import load_scenario
 from roadclass.scenarios.validation.metrics import CONFUSION_AXES
 
 __all__ = ["VARIANT_ROLES", "collect", "findings", "robustness_scenario", "pool_tracks", "robustness_findings",
-           "robustness_finding", "run_report"]
+           "robustness_finding", "robustness_knowledge_finding", "ROBUSTNESS_CONFIGS", "run_report"]
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -82,6 +82,18 @@ VARIANT_ROLES: dict = {
 #: Scenario files of the report.
 SCENARIOS: dict = {"profile": "paper_a_to_h", "shaping_filter": "shaping_filter_a_to_h",
                    "curves": "curvy_road", "hills": "mountain_road", "robustness": "realistic"}
+
+#: What the estimator knows in the Robustness section's comparison (issue 9 part 3): name
+#: -> (label, ``realistic_runner.run`` arguments; ``"hold"`` stands for
+#: ``estimators.profile.hold_options`` of the scenario's bike with each world's travel
+#: sensors).  The first is the section's main table.
+ROBUSTNESS_CONFIGS: dict = {
+    "nominal": ("nominal bike, each variant's defaults (point contact, no checks)", {}),
+    "hold": ("nominal bike + real-bike options (validity checks with lower bounds, the static tyre contact "
+             "filter, the line mask)", {"profile_options": "hold"}),
+    "calibrated": ("bike and tyre contact length calibrated on a tuning seed's ramp ride + real-bike options",
+                   {"profile_options": "hold", "contact_length": "fitted", "vehicle_knowledge": "calibrated"}),
+}
 
 #: Fields of a realistic cell the Robustness section shows.
 ROBUSTNESS_FIELDS: tuple = ("accuracy", "ci95", "n", "share_classified", "bias_classes", "errors_2plus",
@@ -582,13 +594,17 @@ def robustness_scenario(quick: bool) -> realistic_runner.RealisticScenario:
 
 def pool_tracks(rows: list) -> dict:
     """One cell pooled over its tracks: accuracy and bias from the summed confusion
-    matrices, share classified from the summed distances."""
+    matrices, shares classified and bounded (``at_least``) from the summed distances,
+    the bounds and how many held."""
     cm = np.sum([np.array(r["confusion"]) for r in rows], axis=0)
     n = int(cm.sum())
     i, j = np.indices(cm.shape)
     dist = {k: float(sum(r["distance_m"][k] for r in rows)) for k in ("classified", "unclassified", "total")}
+    bounded = float(sum(r.get("share_bounded", 0.0) * r["distance_m"]["total"] for r in rows))
     return {"accuracy": float(np.trace(cm) / n) if n else None, "n": n,
             "share_classified": dist["classified"] / dist["total"] if dist["total"] > 0 else None,
+            "share_bounded": bounded / dist["total"] if dist["total"] > 0 else None,
+            "bounds": {k: int(sum(r.get("bounds", {}).get(k, 0) for r in rows)) for k in ("n", "right")},
             "bias_classes": float(((j - i) * cm).sum() / n) if n else None,
             "errors_2plus": int(cm[np.abs(i - j) >= 2].sum()),
             "max_class_error": int(np.abs(i - j)[cm > 0].max()) if n else 0}
@@ -600,14 +616,29 @@ def _robustness_part(quick: bool, progress: bool, timing: dict) -> dict:
     t0 = time.perf_counter()
     scn = robustness_scenario(quick)
     _say(progress, f"robustness: {scn.name}, worlds {', '.join(scn.worlds())}, tracks {', '.join(scn.tracks)}")
-    res = realistic_runner.run(scn, progress=progress)
-    rows = [{k: r[k] for k in ("world", "track", "variant", "sensor_set", *ROBUSTNESS_FIELDS)} for r in res.rows]
-    pooled = []
-    for w in scn.worlds():
-        for v in scn.variants:
-            for sname in scn.sensor_sets:
-                cell = [r for r in res.rows if (r["world"], r["variant"], r["sensor_set"]) == (w, v, sname)]
-                pooled.append({"world": w, "variant": v, "sensor_set": sname, **pool_tracks(cell)})
+    configs = []
+    for name, (label, kw) in ROBUSTNESS_CONFIGS.items():
+        kw = dict(kw)
+        if kw.get("profile_options") == "hold":
+            opts = {**hold_options(realistic_runner.catalogue(scn)[0]), "absolute_travel": "world"}
+            if "contact_length" in kw:
+                opts["contact_length"] = kw.pop("contact_length")
+            kw["profile_options"] = opts
+        _say(progress, f"robustness: what the estimator knows: {name}")
+        res = realistic_runner.run(scn, progress=progress, **kw)
+        pooled = []
+        for w in scn.worlds():
+            for v in scn.variants:
+                for sname in scn.sensor_sets:
+                    cell = [r for r in res.rows if (r["world"], r["variant"], r["sensor_set"]) == (w, v, sname)]
+                    pooled.append({"world": w, "variant": v, "sensor_set": sname, **pool_tracks(cell)})
+        configs.append({"name": name, "label": label, "pooled": pooled, "wall_time_s": res.timing["total_s"],
+                        "calibration": {w: {"seed": c.get("seed"), "payload_kg": (c.get("fit") or {}).get("payload_mass_kg"),
+                                            "contact_length_m": c.get("contact_length_m")}
+                                        for w, c in res.calibration.items()},
+                        "rows": [{k: r[k] for k in ("world", "track", "variant", "sensor_set", *ROBUSTNESS_FIELDS)}
+                                 for r in res.rows]})
+    rows, pooled = configs[0]["rows"], configs[0]["pooled"]
     timing["robustness_s"] = time.perf_counter() - t0
     cfg = load_scenario(SCENARIOS["robustness"])
     return {"scenario": {"name": scn.name, "description": cfg.get("description", ""), "source": cfg["_source"],
@@ -620,7 +651,8 @@ def _robustness_part(quick: bool, progress: bool, timing: dict) -> dict:
             "variants": list(scn.variants),
             "sensor_sets": [{"name": k, "channels": list(v)} for k, v in scn.sensor_sets.items()],  # in order
             "rows": rows, "pooled": pooled, "diagnostics": res.diagnostics,
-            "wall_time_s": res.timing["total_s"]}
+            "configs": [{k: c[k] for k in ("name", "label", "pooled", "calibration", "wall_time_s")} for c in configs],
+            "wall_time_s": float(sum(c["wall_time_s"] for c in configs))}
 
 
 def robustness_findings(rob: dict) -> dict:
@@ -691,6 +723,45 @@ def robustness_finding(rob: dict) -> str | None:
                      f"({'reads rougher' if bias > 0 else 'reads smoother' if bias < 0 else 'unbiased'}), "
                      f"{ba['errors_2plus']} error(s) of 2 or more classes")
     return txt + ": " + "; ".join(parts) + "." if parts else None
+
+
+def robustness_knowledge_finding(rob: dict) -> str | None:
+    """The summary's line on what the estimator's knowledge buys (``ROBUSTNESS_CONFIGS``):
+    for the last configuration (the most the estimator knows) against the first, the
+    all-effects world's best variant (first sensor set) and the ideal world, with the
+    issue's targets (``targets.REALISTIC``).  None without configurations."""
+    cfgs = rob.get("configs") or []
+    if len(cfgs) < 2 or realistic_runner.WORLD_ALL not in rob["worlds"]:
+        return None
+    sname = rob["sensor_sets"][0]["name"]
+    first, last = cfgs[0], cfgs[-1]
+
+    def cells(c, w):
+        return {r["variant"]: r for r in c["pooled"] if r["world"] == w and r["sensor_set"] == sname}
+
+    def best(c, w):
+        cs = cells(c, w)
+        v = max(cs, key=lambda k: -1.0 if cs[k]["accuracy"] is None else cs[k]["accuracy"])
+        return v, cs[v]
+
+    v0, a0 = best(first, realistic_runner.WORLD_ALL)
+    v1, a1 = best(last, realistic_runner.WORLD_ALL)
+    t = targets.REALISTIC
+    txt = (f"What the estimator knows, all effects together (sensors '{sname}', best variant): "
+           f"'{first['name']}' {_pct(a0['accuracy'])} ('{v0}', {_pct(a0['share_classified'])} classified) -> "
+           f"'{last['name']}' {_pct(a1['accuracy'])} ('{v1}', {_pct(a1['share_classified'])} classified"
+           + (f" + {_pct(a1['share_bounded'])} bounded, {a1['bounds']['right']} of {a1['bounds']['n']} bounds held"
+              if a1.get("share_bounded") else "")
+           + f", {a1['errors_2plus']} error(s) of 2+ classes); the issue's targets: >= {_pct(t['all_accuracy'])} "
+             f"right, >= {_pct(t['all_classified'])} classified, no error of 2+ classes -- "
+           + ("met" if (a1["accuracy"] or 0) >= t["all_accuracy"] and (a1["share_classified"] or 0) >= t["all_classified"]
+              and a1["errors_2plus"] == 0 else "not met"))
+    if realistic_runner.WORLD_IDEAL in rob["worlds"]:
+        ci = cells(last, realistic_runner.WORLD_IDEAL).get(v1)
+        if ci and ci["accuracy"] is not None:
+            txt += (f"; the ideal world with '{last['name']}' ('{v1}'): {_pct(ci['accuracy'])} (target >= "
+                    f"{_pct(t['ideal_accuracy'])})")
+    return txt + "."
 
 
 # ---------------------------------------------------------------------------- findings
@@ -804,6 +875,9 @@ def findings(data: dict) -> list:
     # -- the reality twin
     if data.get("robustness"):
         txt = robustness_finding(data["robustness"])
+        if txt:
+            add("reality twin", txt)
+        txt = robustness_knowledge_finding(data["robustness"])
         if txt:
             add("reality twin", txt)
     return out

@@ -27,7 +27,8 @@ from dataclasses import asdict, dataclass
 
 __all__ = ["ProfileTarget", "PROFILE_ACCURACY", "SHAPING_FILTER_ML_ACCURACY", "DISTANCE_REL", "DISTANCE_ABS_M",
            "CURVES", "CURVES_NOISY", "HILLS", "HILLS_NOISE_CLOSED_FORM_REL", "HILLS_RAW_FACTOR", "PSD_FIT_GD_REL",
-           "PSD_FIT_W_ABS", "IRI_PAPER_REL", "IRI_RATIO_REL", "SPRING_TRAVEL_M", "as_dict"]
+           "PSD_FIT_W_ABS", "IRI_PAPER_REL", "IRI_RATIO_REL", "SPRING_TRAVEL_M", "REALISTIC", "REALISTIC_IMU",
+           "as_dict"]
 
 
 @dataclass(frozen=True)
@@ -124,6 +125,22 @@ IRI_RATIO_REL: float = 0.01
 SPRING_TRAVEL_M: tuple = (0.120, 0.150)
 
 
+#: The reality twin (``realistic`` scenario family, 1 s buffers, held-out seeds): issue 9's
+#: targets for the best variant on the spring deflections -- all effects together at
+#: least ``all_accuracy`` of the classified buffers right with at least ``all_classified``
+#: of the distance classified and no error of 2+ classes; every effect alone at least
+#: ``each_accuracy``; the ideal world (every effect off) at least ``ideal_accuracy``.
+REALISTIC: dict = {"all_accuracy": 0.97, "all_classified": 0.90, "all_errors_2plus": 0,
+                   "each_accuracy": 0.98, "ideal_accuracy": 0.995}
+
+#: Our targets for the IMU sensor set (body vertical acceleration, pitch rate) in the
+#: same table: lower than the deflections', because an IMU also sees what is not the
+#: road through the suspension -- the engine's firing vibration, gravity projected by
+#: pitch, fork friction -- and its bump-stop impacts (no lower bounds from an IMU).
+REALISTIC_IMU: dict = {"all_accuracy": 0.90, "all_classified": 0.85, "all_errors_2plus": 0,
+                       "each_accuracy": 0.95, "ideal_accuracy": 0.99}
+
+
 def as_dict() -> dict:
     """The targets as one plain dict (the report's ``data["thresholds"]``)."""
     return {
@@ -136,4 +153,5 @@ def as_dict() -> dict:
         "roads.psd_fit_gd_rel": PSD_FIT_GD_REL, "roads.psd_fit_w_abs": PSD_FIT_W_ABS,
         "roads.iri_paper_rel": IRI_PAPER_REL, "roads.iri_ratio_rel": IRI_RATIO_REL,
         "spring_travel_m": list(SPRING_TRAVEL_M),
+        "realistic": dict(REALISTIC), "realistic.imu": dict(REALISTIC_IMU),
     }

@@ -291,3 +291,32 @@ def test_a_data_file_without_robustness_still_builds_its_document():
     data = fixture_data()
     del data["robustness"]
     assert "robustness" not in [s.id for s in document(data)]
+
+
+def test_knowledge_tables_compare_what_the_estimator_knows():
+    """With ``configs`` (report_runner.ROBUSTNESS_CONFIGS) one more table per sensor set:
+    per world and variant, each configuration's accuracy and share classified + bounded
+    with the bounds that held; the calibration per world is named."""
+    import copy
+    data = fixture_data()
+    rob = data["robustness"]
+    hold = copy.deepcopy(rob["pooled"])
+    for r in hold:
+        if r["world"] == "all" and r["accuracy"] is not None:
+            r.update(accuracy=0.9375, share_classified=0.75, share_bounded=0.125, bounds={"n": 16, "right": 15},
+                     errors_2plus=0)
+    rob["configs"] = [{"name": "nominal", "label": "the nominal bike", "pooled": rob["pooled"], "calibration": {},
+                       "wall_time_s": 1.0},
+                      {"name": "calibrated", "label": "calibrated", "pooled": hold, "wall_time_s": 1.0,
+                       "calibration": {"all": {"seed": 9201, "payload_kg": 74.5, "contact_length_m": 0.215}}}]
+    sec = _section(data, "robustness")
+    tables = [t for t in _tables(sec) if t.title.startswith("What the estimator knows")]
+    assert [t.title for t in tables] == ["What the estimator knows, sensors 'deflections', tracks pooled",
+                                         "What the estimator knows, sensors 'imu', tracks pooled"]
+    t = tables[0]
+    assert t.header == ["World", "Variant", "'nominal' accuracy", "'nominal' classified + bounded",
+                        "'calibrated' accuracy", "'calibrated' classified + bounded"]
+    row = [r for r in t.rows if r[:2] == ["all", "'ml'"]][0]
+    assert row[2:] == ["50.0 %", "88 %", "93.8 %", "75 % + 12 % (15/16 held)"]
+    text = " ".join(getattr(b, "text", "") for b in sec.blocks)
+    assert "payload +74.5 kg, contact length 215 mm" in text and "tuning seed 9201" in text

@@ -217,6 +217,31 @@ def test_robustness_findings_name_the_worst_effect_and_the_best_all_effects_vari
     assert "bias -0.25 classes (reads smoother), 1 error(s) of 2 or more classes" in text
 
 
+def test_knowledge_finding_compares_the_first_and_last_configuration_with_the_targets():
+    """Best variant of the all-effects world (first sensor set) under the first and the
+    last configuration, the bounds, the issue's targets (targets.REALISTIC) and the
+    ideal world of the last configuration."""
+    from roadclass.scenarios.validation import targets
+    acc = {(w, v, s): 0.5 for w in ("ideal", "contact_patch", "lift_off", "all") for v in ("ml", "robust")
+           for s in ("deflections", "imu")}
+    rob = _rob(acc)
+    assert report_runner.robustness_knowledge_finding(rob) is None  # no configurations
+    better = [dict(r) for r in rob["pooled"]]
+    for r in better:
+        if r["sensor_set"] == "deflections" and r["variant"] == "ml":
+            r.update(accuracy=0.98 if r["world"] == "all" else 0.996, share_classified=0.91, share_bounded=0.08,
+                     bounds={"n": 50, "right": 49}, errors_2plus=0)
+    rob["configs"] = [{"name": "nominal", "pooled": rob["pooled"]}, {"name": "calibrated", "pooled": better}]
+    text = report_runner.robustness_knowledge_finding(rob)
+    assert "'nominal' 50.00 % ('ml', 90.00 % classified) -> 'calibrated' 98.00 % ('ml', 91.00 % classified" in text
+    assert "+ 8.00 % bounded, 49 of 50 bounds held, 0 error(s)" in text
+    assert f">= {100 * targets.REALISTIC['all_accuracy']:.2f} % right" in text and "-- met" in text
+    assert "ideal world with 'calibrated' ('ml'): 99.60 % (target >= 99.50 %)" in text
+    for r in better:
+        r["errors_2plus"] = 1
+    assert "-- not met" in report_runner.robustness_knowledge_finding(rob)
+
+
 def test_robustness_findings_without_classified_buffers():
     acc = {(w, v, s): None for w in ("ideal", "contact_patch", "lift_off", "all") for v in ("ml", "robust")
            for s in ("deflections", "imu")}
