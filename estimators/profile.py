@@ -766,26 +766,47 @@ class _Core:
 
     def _noise_fit(self, g0: np.ndarray, P: np.ndarray, E: np.ndarray, sel: np.ndarray) -> np.ndarray:
         """Joint maximum-likelihood G_d(n0) and white noise floors N_s (``"robust"``):
-        multiplicative Itakura-Saito updates, vectorised over buffers.  Returns G_d(n0)."""
-        m_ = sel.astype(float)
-        G = np.where(np.isfinite(g0) & (g0 > 0), g0, 0.0)[:, None, None]
-        with np.errstate(invalid="ignore"):
-            Pm = np.where(sel, P, np.inf).min(axis=2, keepdims=True)
-        N = np.where(np.isfinite(Pm) & (Pm > 0), 0.01 * Pm, 0.0)  # start: 1 % of the smallest bin
-        Ez = np.where(sel, E, 0.0)
-        Pz = np.where(sel, P, 0.0)
+        multiplicative Itakura-Saito updates, vectorised over buffers.  Returns G_d(n0).
+
+        With the model m = G E + N and r = G / m = 1 / (E + N / G) the updates read
+        G <- Σ P E r² / Σ E r (summed over the buffer's sensors) and
+        N <- N Σ P r² / (G Σ r), the updates of the module docstring with G
+        cancelled.  Layout: the selected bins of each (buffer, sensor) row are packed to
+        the front, in bin order, and the rows laid side by side, arrays (K, rows) with K
+        the most selected bins of any row; the padding has P = E = 0 in the sums and a
+        model of 1 + N / G (no division by zero), so each update is two passes over
+        contiguous arrays and two fused sums, without masks.  Equal to the masked
+        full-spectrum form up to the order of the additions (~1e-15 relative)."""
+        B, S, nf = P.shape
         tiny = 1e-300
+        rows = S * B  # sensor-major: row s * B + b
+        s2 = sel.transpose(1, 0, 2).reshape(rows, nf)
+        k_max = int(s2.sum(1).max()) if s2.size else 0
+        if k_max == 0:
+            return np.full(B, np.nan)
+        order = np.argsort(~s2, axis=1, kind="stable")[:, :k_max]
+        msk = np.take_along_axis(s2, order, 1).T
+        one = msk.astype(float)
+        Pc = np.where(msk, np.take_along_axis(P.transpose(1, 0, 2).reshape(rows, nf), order, 1).T, 0.0)
+        Ec = np.where(msk, np.take_along_axis(E.transpose(1, 0, 2).reshape(rows, nf), order, 1).T, 0.0)
+        Ep = Ec + (1.0 - one)
+        PE = Pc * Ec
+        Pm = np.where(msk, Pc, np.inf).min(axis=0)
+        N = np.where(np.isfinite(Pm) & (Pm > 0), 0.01 * Pm, 0.0).reshape(S, B)  # start: 1 % of the smallest bin
+        ok = np.isfinite(g0) & (g0 > 0)  # without a start value G stays 0: no estimate
+        g = np.where(ok, g0, 1.0)
+        r = np.empty_like(Pc)
+        ein = np.einsum
         for _ in range(self.cfg.noise_iterations):
-            mdl = np.where(sel, G * Ez + N + tiny, 1.0)  # 1 outside sel: no 0/0 for a left-out sensor
-            r1 = m_ / mdl
-            r2 = Pz / mdl**2
-            G = G * (r2 * Ez).sum((1, 2), keepdims=True) / np.maximum((r1 * Ez).sum((1, 2), keepdims=True), tiny)
-            mdl = np.where(sel, G * Ez + N + tiny, 1.0)  # 1 outside sel: no 0/0 for a left-out sensor
-            r1 = m_ / mdl
-            r2 = Pz / mdl**2
-            N = N * r2.sum(2, keepdims=True) / np.maximum(r1.sum(2, keepdims=True), tiny)
-        out = G[:, 0, 0]
-        return np.where(out > 0, out, np.nan)
+            np.add(Ep, ((N + tiny) / g).ravel(), out=r)
+            np.divide(1.0, r, out=r)
+            g = (ein("kr,kr,kr->r", PE, r, r).reshape(S, B).sum(0)
+                 / np.maximum(ein("kr,kr->r", Ec, r).reshape(S, B).sum(0), tiny))
+            np.add(Ep, ((N + tiny) / g).ravel(), out=r)
+            np.divide(1.0, r, out=r)
+            N = N * ein("kr,kr,kr->r", Pc, r, r).reshape(S, B) / np.maximum(
+                g * ein("kr,kr->r", one, r).reshape(S, B), tiny)
+        return np.where(ok & (g > 0), g, np.nan)
 
     @staticmethod
     def _gamma_median(k: np.ndarray) -> np.ndarray:
