@@ -77,7 +77,6 @@ from roadclass.models.vehicle import VehicleParams
 from roadclass.scenarios.progress import progress as _progress
 from roadclass.scenarios.sources import PlausibilityChecker, check_rate, iter_log, require
 from roadclass.scenarios.usage.profile import UsageProfile
-from roadclass.scenarios.usage.truth import compare_with_truth
 
 __all__ = ["SLOPE_SOURCES", "RATE_NEEDS", "MAX_BUFFER_S", "AnalyzeOptions", "Plan", "plan", "analyze_log",
            "load_vehicle"]
@@ -493,7 +492,9 @@ def analyze_log(path, *, vehicle: VehicleParams | None = None, channel_map=None,
     }
     prof = UsageProfile(source=source, estimators=estimators, distance_m=float(dist.sum()), duration_s=duration,
                         bridged_distance_m=odo.bridged, sections=sections, notes=notes, buffers=buffers)
-    if truth is not None:
+    if truth is not None:  # truth matching only when asked for: it imports the ride models
+        from roadclass.scenarios.usage.truth import compare_with_truth
+
         prof.truth = compare_with_truth(prof.to_dict(), truth, buffers)
     if not opts.timestamps:
         prof = prof.without_timestamps()

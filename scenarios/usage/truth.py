@@ -17,7 +17,6 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from roadclass.models.iso8608 import ROAD_CLASSES
-from roadclass.models.ride import curve_histogram
 from roadclass.scenarios.validation.metrics import CONFUSION_AXES, class_scores, confusion_matrix
 
 __all__ = ["TRUTH_SCHEMA", "CurveMatch", "match_spans", "load_truth", "compare_with_truth"]
@@ -207,6 +206,8 @@ def compare_with_truth(profile: Mapping, truth: Mapping, buffers: Mapping | None
 
 
 def _compare_curves(profile: Mapping, truth: Mapping) -> dict:
+    from roadclass.models.ride import curve_histogram  # the ride models (scipy.signal) only for a truth file
+
     est = profile["curves"]
     tru = truth["curves"]
     m = match_spans([(c["t_start_s"], c["t_end_s"]) for c in tru], [(e["t_start_s"], e["t_end_s"]) for e in est])
