@@ -2,8 +2,9 @@
 
 Input is the usage-profile dict of ``scenarios.analyze`` (schema
 ``roadclass.usage_profile/1``, documented there); nothing is computed here but the
-drawing.  The page holds, as inline SVG drawn with matplotlib (no external files, no
-URLs, no scripts):
+drawing.  The page holds, as inline SVG written here directly (no plotting library: the
+page is part of every ``roadclass analyze``, and importing matplotlib alone took longer
+than analysing a half-hour log; no external files, no URLs, no scripts):
 
 * the distance per road class (bar chart; beside the truth when the profile has one),
 * the 2-D curve count, radius x angle, as a heat map (and the true one),
@@ -17,16 +18,13 @@ Text is escaped by Jinja2's autoescape.
 """
 from __future__ import annotations
 
+import html
 import io
 import math
 import re
 from pathlib import Path
 
 import jinja2
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
 
 __all__ = ["usage_html", "write_usage_html", "unique_ids", "svg_inline", "CLASS_COLOURS", "UNCLASSIFIED_COLOUR"]
 
@@ -54,7 +52,10 @@ def unique_ids(svg: str, prefix: str) -> str:
 
 
 def svg_inline(fig, name: str) -> str:
-    """The figure as inline SVG with ids unique to ``name`` (one name per figure of the page)."""
+    """A matplotlib figure as inline SVG with ids unique to ``name`` (one name per figure
+    of the page; the fleet report's figures)."""
+    import matplotlib.pyplot as plt
+
     buf = io.StringIO()
     with plt.rc_context({"svg.hashsalt": "roadclass", "svg.fonttype": "path"}):
         fig.savefig(buf, format="svg", bbox_inches="tight",
@@ -81,45 +82,199 @@ def _edge_labels(edges, fmt="{:g}") -> list[str]:
     return out
 
 
+# --------------------------------------------------------------------- SVG drawing
+# The page's figures are drawn here as plain SVG (no plotting library: importing
+# matplotlib took longer than analysing a half-hour log).  Coordinates are pixels of the
+# SVG's viewBox; text inherits the page's sans-serif font.
+_INK, _GRID, _FS, _TICK = "#222", "#dddddd", 14, 13
+#: Matplotlib's "Blues" colour map at nine stops (the heat maps' colours).
+_BLUES = ("#f7fbff", "#deebf7", "#c6dbef", "#9ecae1", "#6baed6", "#4292c6", "#2171b5", "#08519c", "#08306b")
+
+
+def _f(x: float) -> str:
+    """A pixel coordinate, one decimal."""
+    s = f"{x:.1f}"
+    return s[:-2] if s.endswith(".0") else s
+
+
+def _esc(s) -> str:
+    return html.escape(str(s), quote=True)
+
+
+def _text(x, y, s, size=_FS, anchor="middle", rotate=None, fill=_INK, weight=None, baseline="central") -> str:
+    rot = f' transform="rotate({rotate} {_f(x)} {_f(y)})"' if rotate else ""
+    w = f' font-weight="{weight}"' if weight else ""
+    return (f'<text x="{_f(x)}" y="{_f(y)}" font-size="{size}" text-anchor="{anchor}" dominant-baseline="{baseline}" '
+            f'fill="{fill}"{w}{rot}>{_esc(s)}</text>')
+
+
+def _nice_ticks(lo: float, hi: float, n: int = 6) -> list[float]:
+    """Round tick values (steps 1, 2, 2.5, 5 x 10^k) covering lo ... hi."""
+    if not hi > lo:
+        hi = lo + 1.0
+    raw = (hi - lo) / n
+    mag = 10.0 ** math.floor(math.log10(raw))
+    step = next(m * mag for m in (1, 2, 2.5, 5, 10) if m * mag >= raw * (1 - 1e-9))
+    k0, k1 = math.ceil(lo / step - 1e-9), math.floor(hi / step + 1e-9)
+    return [round(k * step, 10) for k in range(k0, k1 + 1)]
+
+
+def _blues(frac: float) -> str:
+    """Colour of the Blues map at 0 <= frac <= 1 (linear between its stops)."""
+    frac = min(max(frac, 0.0), 1.0) * (len(_BLUES) - 1)
+    i = min(int(frac), len(_BLUES) - 2)
+    u = frac - i
+    a, b = (tuple(int(c[k:k + 2], 16) for k in (1, 3, 5)) for c in (_BLUES[i], _BLUES[i + 1]))
+    return "#" + "".join(f"{round(x + u * (y - x)):02x}" for x, y in zip(a, b))
+
+
+class _Panel:
+    """One plot area of a figure: data coordinates (``xlim``, ``ylim``) mapped onto the
+    pixel box (x, y, w, h); the drawing calls append SVG elements to ``parts``."""
+
+    def __init__(self, x, y, w, h, xlim, ylim):
+        self.x, self.y, self.w, self.h = x, y, w, h
+        self.xlim, self.ylim = (float(xlim[0]), float(xlim[1])), (float(ylim[0]), float(ylim[1]))
+        self.parts: list[str] = []
+
+    def px(self, v: float) -> float:
+        a, b = self.xlim
+        return self.x + (v - a) / (b - a) * self.w
+
+    def py(self, v: float) -> float:
+        a, b = self.ylim
+        return self.y + self.h - (v - a) / (b - a) * self.h
+
+    def rect(self, x0, x1, y0, y1, fill, stroke=None, sw=1.0, crisp=False) -> None:
+        a, b = sorted((self.px(x0), self.px(x1)))
+        c, d = sorted((self.py(y0), self.py(y1)))
+        st = f' stroke="{stroke}" stroke-width="{sw:g}"' if stroke else ""
+        st += ' shape-rendering="crispEdges"' if crisp else ""  # no seams between neighbours
+        self.parts.append(f'<rect x="{_f(a)}" y="{_f(c)}" width="{_f(b - a)}" height="{_f(d - c)}" '
+                          f'fill="{fill}"{st}/>')
+
+    def line(self, xs, ys, stroke=_INK, sw=1.0) -> None:
+        pts = " ".join(f"{_f(self.px(a))},{_f(self.py(b))}" for a, b in zip(xs, ys))
+        self.parts.append(f'<polyline points="{pts}" fill="none" stroke="{stroke}" stroke-width="{sw:g}" '
+                          'stroke-linejoin="round"/>')
+
+    def hline(self, v, stroke=_INK, sw=0.6) -> None:
+        y = _f(self.py(v))
+        self.parts.append(f'<line x1="{_f(self.x)}" y1="{y}" x2="{_f(self.x + self.w)}" y2="{y}" stroke="{stroke}" '
+                          f'stroke-width="{sw:g}"/>')
+
+    def title(self, s: str) -> None:
+        self.parts.append(_text(self.x + self.w / 2, self.y - 16, s, size=15))
+
+    def frame(self) -> None:
+        self.parts.append(f'<rect x="{_f(self.x)}" y="{_f(self.y)}" width="{_f(self.w)}" height="{_f(self.h)}" '
+                          f'fill="none" stroke="{_INK}" stroke-width="0.8"/>')
+
+    def yaxis(self, label: str, ticks=None, labels=None, grid=False) -> None:
+        ticks = _nice_ticks(*self.ylim) if ticks is None else ticks
+        labels = [f"{t:g}" for t in ticks] if labels is None else labels
+        for t, s in zip(ticks, labels):
+            y = self.py(t)
+            if grid:
+                self.parts.append(f'<line x1="{_f(self.x)}" y1="{_f(y)}" x2="{_f(self.x + self.w)}" y2="{_f(y)}" '
+                                  f'stroke="{_GRID}" stroke-width="0.8"/>')
+            self.parts.append(f'<line x1="{_f(self.x - 4)}" y1="{_f(y)}" x2="{_f(self.x)}" y2="{_f(y)}" '
+                              f'stroke="{_INK}" stroke-width="0.8"/>')
+            self.parts.append(_text(self.x - 7, y, s, size=_TICK, anchor="end"))
+        width = max((len(s) for s in labels), default=1)
+        self.parts.append(_text(self.x - 18 - 7.5 * width, self.y + self.h / 2, label, rotate=-90))
+
+    def xaxis(self, label: str, ticks=None, labels=None, rotate=0) -> None:
+        ticks = _nice_ticks(*self.xlim, n=8) if ticks is None else ticks
+        labels = [f"{t:g}" for t in ticks] if labels is None else labels
+        y = self.y + self.h
+        for t, s in zip(ticks, labels):
+            x = self.px(t)
+            self.parts.append(f'<line x1="{_f(x)}" y1="{_f(y)}" x2="{_f(x)}" y2="{_f(y + 4)}" stroke="{_INK}" '
+                              'stroke-width="0.8"/>')
+            if rotate:
+                self.parts.append(_text(x + 3, y + 9, s, size=_TICK, anchor="end", rotate=-rotate, baseline="hanging"))
+            else:
+                self.parts.append(_text(x, y + 8, s, size=_TICK, baseline="hanging"))
+        drop = 32 + (0.5 * 7.5 * max((len(s) for s in labels), default=0) if rotate else 0)
+        self.parts.append(_text(self.x + self.w / 2, y + drop, label, baseline="hanging"))
+
+    def legend(self, items, x=None, y=None, row=False) -> None:
+        """Swatches and labels from (x, y) (pixels; default: inside the top right corner),
+        one under the other or, with ``row``, side by side; ``items``: (label, fill,
+        stroke) with fill a colour or ``url(#pattern)``, or (label, "line", colour) for a
+        line sample."""
+        widths = [len(s) * 7.5 + 34 for s, *_ in items]
+        if x is None:
+            x = self.x + self.w - (sum(widths) if row else max(widths)) - 4
+        y = self.y + 8 if y is None else y
+        for k, (label, fill, stroke) in enumerate(items):
+            cx, cy = (x + sum(widths[:k]), y) if row else (x, y + k * 20)
+            if fill == "line":
+                self.parts.append(f'<line x1="{_f(cx)}" y1="{_f(cy + 6)}" x2="{_f(cx + 18)}" y2="{_f(cy + 6)}" '
+                                  f'stroke="{stroke}" stroke-width="2"/>')
+            else:
+                st = f' stroke="{stroke}" stroke-width="0.8"' if stroke else ""
+                self.parts.append(f'<rect x="{_f(cx)}" y="{_f(cy)}" width="18" height="12" fill="{fill}"{st}/>')
+            self.parts.append(_text(cx + 24, cy + 6, label, size=_TICK, anchor="start"))
+
+
+def _svg(name: str, width: float, height: float, panels, title: str, defs: str = "") -> str:
+    """The figure as inline SVG (``name`` prefixes its ids: one per figure of the page)."""
+    body = "".join("".join(p.parts) for p in panels)
+    d = f"<defs>{defs}</defs>" if defs else ""
+    return (f'<svg viewBox="0 0 {_f(width)} {_f(height)}" width="{_f(width)}" height="{_f(height)}" role="img" '
+            f'aria-labelledby="{name}-title" font-family="sans-serif">'
+            f'<title id="{name}-title">{_esc(title)}</title>{d}'
+            f'<rect width="100%" height="100%" fill="white"/>{body}</svg>')
+
+
+def _hatch(pid: str, colour: str) -> str:
+    return (f'<pattern id="{pid}" patternUnits="userSpaceOnUse" width="6" height="6" patternTransform="rotate(45)">'
+            f'<rect width="6" height="6" fill="white"/><line x1="0" y1="0" x2="0" y2="6" stroke="{colour}" '
+            'stroke-width="1.2"/></pattern>')
+
+
 # ------------------------------------------------------------------------- figures
 def _fig_class_distance(profile: dict) -> str:
     classes = _classes(profile)
     keys = classes + ["unclassified"]
     est = [profile["road_class_distance_m"][k] / 1000 for k in keys]
     truth = profile.get("truth", {}).get("road_class_distance_m")
-    fig, ax = plt.subplots(figsize=(7.5, 3.2))
-    x = range(len(keys))
-    cols = [_colour(k, classes) for k in keys]
+    tru = [truth[k]["true"] / 1000 for k in keys] if truth else []
+    top = max(est + tru + [1e-9]) * 1.08
+    ticks = _nice_ticks(0.0, top)
+    p = _Panel(80, 40, 640, 240, (-0.5, len(keys) - 0.5), (0.0, max(top, ticks[-1])))
+    p.yaxis("distance [km]", ticks, grid=True)
+    name = "class-distance"
     if truth:
         w = 0.4
-        ax.bar([i - w / 2 for i in x], est, w, color=cols, edgecolor="black", label="estimated")
-        ax.bar([i + w / 2 for i in x], [truth[k]["true"] / 1000 for k in keys], w, color="white",
-               edgecolor=_TRUE, hatch="//", label="true")
-        ax.legend(frameon=False)
+        for i, k in enumerate(keys):
+            p.rect(i - w, i, 0, est[i], _colour(k, classes), "black", 0.8)
+            p.rect(i, i + w, 0, tru[i], f"url(#{name}-hatch)", _TRUE, 0.8)
+        p.legend([("estimated", CLASS_COLOURS[0], "black"), ("true", f"url(#{name}-hatch)", _TRUE)])
     else:
-        ax.bar(list(x), est, 0.7, color=cols, edgecolor="black")
-    ax.set_xticks(list(x), keys)
-    ax.set_ylabel("distance [km]")
-    ax.set_title("Distance per road class (ISO 8608)")
-    ax.grid(axis="y", alpha=0.3)
-    return svg_inline(fig, "class-distance")
+        for i, k in enumerate(keys):
+            p.rect(i - 0.35, i + 0.35, 0, est[i], _colour(k, classes), "black", 0.8)
+    p.xaxis("", list(range(len(keys))), keys)
+    p.frame()
+    p.title("Distance per road class (ISO 8608)")
+    return _svg(name, 740, 330, [p], "Distance per road class (ISO 8608)", _hatch(f"{name}-hatch", _TRUE))
 
 
-def _heat(ax, counts, rlab, alab, title):
-    import numpy as np
-
-    c = np.asarray(counts, dtype=float)
-    ax.imshow(c, origin="lower", cmap="Blues", aspect="auto", vmin=0, vmax=max(1.0, c.max()))
-    for i in range(c.shape[0]):
-        for j in range(c.shape[1]):
-            if c[i, j]:
-                ax.text(j, i, f"{int(c[i, j])}", ha="center", va="center",
-                        color="white" if c[i, j] > 0.6 * c.max() else "black", fontsize=9)
-    ax.set_xticks(range(len(alab)), alab, rotation=30)
-    ax.set_yticks(range(len(rlab)), rlab)
-    ax.set_xlabel("mean curve angle [deg]")
-    ax.set_ylabel("mean curve radius [m]")
-    ax.set_title(title)
+def _heat(p: _Panel, counts, rlab, alab, title) -> None:
+    c = [[float(v) for v in row] for row in counts]
+    top = max([1.0] + [v for row in c for v in row])
+    for i, row in enumerate(c):
+        for j, v in enumerate(row):
+            p.rect(j - 0.5, j + 0.5, i - 0.5, i + 0.5, _blues(v / top))
+            if v:
+                p.parts.append(_text(p.px(j), p.py(i), f"{int(v)}", size=_TICK,
+                                     fill="white" if v > 0.6 * top else "black"))
+    p.xaxis("mean curve angle [deg]", list(range(len(alab))), alab, rotate=30)
+    p.yaxis("mean curve radius [m]", list(range(len(rlab))), rlab)
+    p.frame()
+    p.title(title)
 
 
 def _fig_curve_counts(profile: dict) -> str | None:
@@ -129,15 +284,18 @@ def _fig_curve_counts(profile: dict) -> str | None:
     rlab = _edge_labels(cc["radius_edges_m"])
     alab = _edge_labels(cc["angle_edges_deg"], "{:.0f}")
     tc = profile.get("truth", {}).get("curves")
+    nr, na = len(rlab), len(alab)
+    lim = ((-0.5, na - 0.5), (-0.5, nr - 0.5))
     if tc:
-        fig, axs = plt.subplots(1, 2, figsize=(10, 3.8))
-        _heat(axs[0], cc["counts"], rlab, alab, "Curve count, estimated")
-        _heat(axs[1], tc["counts_true"], rlab, alab, "Curve count, true (minimum radius)")
+        panels = [_Panel(115, 40, 340, 260, *lim), _Panel(620, 40, 340, 260, *lim)]
+        _heat(panels[0], cc["counts"], rlab, alab, "Curve count, estimated")
+        _heat(panels[1], tc["counts_true"], rlab, alab, "Curve count, true (minimum radius)")
+        width = 980
     else:
-        fig, ax = plt.subplots(figsize=(5.5, 3.8))
-        _heat(ax, cc["counts"], rlab, alab, "Curve count (radius x angle)")
-    fig.tight_layout()
-    return svg_inline(fig, "curve-counts")
+        panels = [_Panel(115, 40, 380, 260, *lim)]
+        _heat(panels[0], cc["counts"], rlab, alab, "Curve count (radius x angle)")
+        width = 515
+    return _svg("curve-counts", width, 410, panels, "Curve count: mean radius x mean angle")
 
 
 def _fig_hilliness(profile: dict) -> str | None:
@@ -145,34 +303,47 @@ def _fig_hilliness(profile: dict) -> str | None:
     if not hp:
         return None
     lab = _edge_labels(hp["bin_edges_m"])
-    fig, axs = plt.subplots(1, 2, figsize=(10, 3.2))
-    x = list(range(len(lab)))
-    w = 0.4
-    axs[0].bar([i - w / 2 for i in x], hp["counts_positive"], w, color="#d95f02", label="H_p (up)")
-    axs[0].bar([i + w / 2 for i in x], hp["counts_negative"], w, color="#1b9e77", label="|H_n| (down)")
-    axs[0].set_xticks(x, lab, rotation=30)
-    axs[0].set_xlabel(f"elevation gain per {hp['segment_length_m']:g} m segment [m]")
-    axs[0].set_ylabel("complete segments")
-    axs[0].set_title("Hilliness bins")
-    axs[0].legend(frameon=False)
+    up, down = "#d95f02", "#1b9e77"
+    cp, cn = hp["counts_positive"], hp["counts_negative"]
+    top = max(cp + cn + [1]) * 1.08
+    ticks = _nice_ticks(0.0, top)
+    a = _Panel(80, 40, 360, 230, (-0.5, len(lab) - 0.5), (0.0, max(top, ticks[-1])))
+    a.yaxis("complete segments", ticks, grid=True)
+    for i, (u, d) in enumerate(zip(cp, cn)):
+        a.rect(i - 0.4, i, 0, u, up)
+        a.rect(i, i + 0.4, 0, d, down)
+    a.xaxis(f"elevation gain per {hp['segment_length_m']:g} m segment [m]", list(range(len(lab))), lab, rotate=30)
+    a.legend([("H_p (up)", up, None), ("|H_n| (down)", down, None)])
+    a.frame()
+    a.title("Hilliness bins")
     segs = hp["segments"]
-    if segs:
-        e = [float(s["index"]) - 0.5 for s in segs] + [float(segs[-1]["index"]) + 0.5]
-        axs[1].stairs([s["h_p_m"] for s in segs], e, fill=True, color="#d95f02", label="H_p")
-        axs[1].stairs([s["h_n_m"] for s in segs], e, fill=True, color="#1b9e77", label="H_n")
     tr = profile.get("truth", {}).get("hilliness_per_km")
-    if tr and tr["segments"]:
-        ts = tr["segments"]
-        axs[1].plot([s["index"] for s in ts], [s["h_p_true_m"] for s in ts], "k_", ms=6, label="true")
-        axs[1].plot([s["index"] for s in ts], [s["h_n_true_m"] for s in ts], "k_", ms=6)
-    axs[1].axhline(0, color="black", lw=0.5)
-    axs[1].set_xlabel("segment")
-    axs[1].set_ylabel("elevation gain [m]")
-    axs[1].set_title("Hilliness per segment")
+    ts = tr["segments"] if tr and tr["segments"] else []
+    vals = [s["h_p_m"] for s in segs] + [s["h_n_m"] for s in segs]
+    vals += [s["h_p_true_m"] for s in ts] + [s["h_n_true_m"] for s in ts]
+    lo, hi = min(vals + [0.0]), max(vals + [1.0])
+    pad = 0.06 * (hi - lo)
+    idx = [s["index"] for s in segs] + [s["index"] for s in ts]
+    xl = (min(idx + [0]) - 1.0, max(idx + [0]) + 1.0)
+    b = _Panel(595, 40, 370, 230, xl, (lo - pad, hi + pad))
+    b.yaxis("elevation gain [m]", [t for t in _nice_ticks(lo - pad, hi + pad)])
+    for s in segs:
+        i = float(s["index"])
+        b.rect(i - 0.5, i + 0.5, 0, s["h_p_m"], up)
+        b.rect(i - 0.5, i + 0.5, 0, s["h_n_m"], down)
+    for s in ts:
+        for key in ("h_p_true_m", "h_n_true_m"):
+            x, y = b.px(s["index"]), b.py(s[key])
+            b.parts.append(f'<line x1="{_f(x - 4)}" y1="{_f(y)}" x2="{_f(x + 4)}" y2="{_f(y)}" stroke="black" '
+                           'stroke-width="1.5"/>')
+    b.hline(0.0, "black", 0.6)
+    b.xaxis("segment", [t for t in _nice_ticks(*xl) if xl[0] < t < xl[1]])
     if segs:
-        axs[1].legend(frameon=False, fontsize=8)
-    fig.tight_layout()
-    return svg_inline(fig, "hilliness")
+        items = [("H_p", up, None), ("H_n", down, None)] + ([("true", "line", "black")] if ts else [])
+        b.legend(items)
+    b.frame()
+    b.title("Hilliness per segment")
+    return _svg("hilliness", 985, 370, [a, b], "Hilliness: bins and values per segment")
 
 
 def _fig_timeline(profile: dict) -> str | None:
@@ -194,34 +365,42 @@ def _fig_timeline(profile: dict) -> str | None:
 
     x0, x1 = spans_of(segs)
     xlabel = "time [min]" if timed else "distance [km] (no time stamps)"
-    fig, ax = plt.subplots(figsize=(10, 3.0))
     top = max(max(s["mean_speed_mps"] for s in segs) * 3.6, 1.0)
-    bands = [(segs, x0, x1, (-0.14 * top, 0.12 * top), "estimated")]
+    bands = [(segs, x0, x1, (-0.14 * top, -0.02 * top), "estimated")]
     if true_segs and (timed or all("distance_m" in r for r in true_segs)):
         t0, t1 = spans_of(true_segs)
-        bands = [(segs, x0, x1, (-0.10 * top, 0.08 * top), "estimated"),
-                 (true_segs, t0, t1, (-0.20 * top, 0.08 * top), "true")]
-    for rows, a0, a1, band, label in bands:
-        spans: dict = {}
-        for a, b, s in zip(a0, a1, rows):
-            spans.setdefault(_colour(s["road_class"], classes), []).append((a, b - a))
-        for colour, xr in spans.items():  # one collection per colour: fast for thousands of segments
-            ax.broken_barh(xr, band, facecolors=colour, linewidth=0)
-        ax.text(x1[-1], band[0] + band[1] / 2, f" {label}", va="center", ha="left", fontsize=7)
+        bands = [(segs, x0, x1, (-0.10 * top, -0.02 * top), "estimated"),
+                 (true_segs, t0, t1, (-0.20 * top, -0.12 * top), "true")]
     low = min(b[3][0] for b in bands)
-    ax.step(x0 + [x1[-1]], [s["mean_speed_mps"] * 3.6 for s in segs] + [segs[-1]["mean_speed_mps"] * 3.6],
-             where="post", color="black", lw=1)
-    ax.set_xlim(x0[0], x1[-1])
-    ax.set_ylim(low - 0.01 * top, top * 1.05)
-    ax.set_xlabel(xlabel)
-    ax.set_ylabel("mean speed [km/h]")
-    ax.set_title("Timeline: road class (band) and mean speed per segment")
-    ax.axhline(0, color="black", lw=0.5)
-    handles = [plt.Rectangle((0, 0), 1, 1, color=_colour(c, classes)) for c in classes] + [
-        plt.Rectangle((0, 0), 1, 1, color=UNCLASSIFIED_COLOUR)]
-    ax.legend(handles, classes + ["unclassified"], ncol=9, fontsize=7, frameon=False, loc="upper left",
-              bbox_to_anchor=(0, -0.25))
-    return svg_inline(fig, "timeline")
+    xl = (x0[0], x1[-1] if x1[-1] > x0[0] else x0[0] + 1.0)
+    p = _Panel(80, 40, 800, 230, xl, (low - 0.01 * top, top * 1.05))
+    p.yaxis("mean speed [km/h]", [t for t in _nice_ticks(0.0, top * 1.05) if t <= top * 1.05])
+    for rows, a0, a1, (ylo, yhi), label in bands:
+        run = None  # adjacent segments of one colour are drawn as one rectangle
+        for a, b, s in zip(a0, a1, rows):
+            c = _colour(s["road_class"], classes)
+            if run and run[2] == c and abs(run[1] - a) < 1e-12:
+                run[1] = b
+                continue
+            if run:
+                p.rect(run[0], run[1], ylo, yhi, run[2], crisp=True)
+            run = [a, b, c]
+        if run:
+            p.rect(run[0], run[1], ylo, yhi, run[2], crisp=True)
+        p.parts.append(_text(p.x + p.w + 4, p.py((ylo + yhi) / 2), label, size=12, anchor="start"))
+    xs, ys = [], []
+    for a, b, s in zip(x0, x1, segs):
+        v = s["mean_speed_mps"] * 3.6
+        xs += [a, b]
+        ys += [v, v]
+    p.line(xs, ys, "black", 1.2)
+    p.hline(0.0, "black", 0.6)
+    p.xaxis(xlabel, [t for t in _nice_ticks(*xl, n=10) if xl[0] <= t <= xl[1]])
+    p.frame()
+    p.title("Timeline: road class (band) and mean speed per segment")
+    items = [(c, _colour(c, classes), None) for c in classes] + [("unclassified", UNCLASSIFIED_COLOUR, None)]
+    p.legend(items, x=p.x, y=p.y + p.h + 58, row=True)
+    return _svg("timeline", 960, 350, [p], "Timeline: road class and mean speed per segment")
 
 
 # ------------------------------------------------------------------------ template
