@@ -78,7 +78,7 @@ from roadclass.scenarios.progress import progress as _progress
 from roadclass.scenarios.sources import PlausibilityChecker, check_rate, iter_log, require
 from roadclass.scenarios.usage.profile import UsageProfile
 
-__all__ = ["SLOPE_SOURCES", "RATE_NEEDS", "MAX_BUFFER_S", "AnalyzeOptions", "Plan", "plan", "analyze_log",
+__all__ = ["SLOPE_SOURCES", "RATE_NEEDS", "MAX_BUFFER_S", "FEED_S", "AnalyzeOptions", "Plan", "plan", "analyze_log",
            "load_vehicle"]
 
 #: Native rate each estimator needs of its channels [Hz] (``sources.check_rate``): the
@@ -93,6 +93,13 @@ RATE_NEEDS: dict[str, tuple[tuple[str, ...], float]] = {
 #: Longest buffer of the profile estimator [s] (a buffer is held in memory and
 #: transformed whole: 1 h at 100 Hz is 360 000 samples).
 MAX_BUFFER_S = 3600.0
+
+#: The estimators are fed at least this much of the log at once [s] (the reader's chunks
+#: are joined up to it): each estimator call has a fixed cost (the profile estimator's
+#: noise fit is 40 vectorised updates per call, whatever the number of buffers), so
+#: 60 s chunks spent about half the estimators' time on it; 10 min at 100 Hz and seven
+#: channels is 3.4 MB.  Results do not depend on it (the estimators are chunk-invariant).
+FEED_S = 600.0
 
 #: Values of ``AnalyzeOptions.slope_source``.
 SLOPE_SOURCES = ("auto", "channel", "kalman")
@@ -453,9 +460,29 @@ def analyze_log(path, *, vehicle: VehicleParams | None = None, channel_map=None,
                     feed = {**chunk, **{o: getattr(out, o) for o in via.outputs}}
                 est.update({c: feed[c] for c in est.channels})
 
+        feed_n = max(1, int(round(max(FEED_S, opts.chunk_s) * opts.fs)))
+        pending: list = []
+
+        def flush():
+            if pending:
+                joined = pending[0] if len(pending) == 1 else {
+                    c: np.concatenate([p[c] for p in pending]) for c in pending[0]}
+                pending.clear()
+                process(joined)
+
+        def feed(chunk):
+            if "time" not in chunk or chunk["time"].size == 0:
+                return
+            if pending and chunk.keys() != pending[0].keys():
+                flush()
+            pending.append(chunk)
+            if sum(p["time"].size for p in pending) >= feed_n:
+                flush()
+
         for chunk in _progress(reader, f"analyze {path.name}", total=total, enabled=show):
-            process(checker.check(chunk))  # the plausibility layer: repaired, invalid or refused
-        process(checker.finish())
+            feed(checker.check(chunk))  # the plausibility layer: repaired, invalid or refused
+        feed(checker.finish())
+        flush()
         info = reader.info
     if t0 is None:
         raise ValueError(f"log {path}: no samples on the time base")
