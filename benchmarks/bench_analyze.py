@@ -20,20 +20,38 @@ process, so that the share of the reader is visible).
 
 Rows: ``ratio = real time / wall time`` (goal 1e4) and ``ratio = 300 MB / peak RSS``
 (goal 1), for the CSV log and, for comparison, the same log as MF4.
+
+End to end (issue 11, "Speed"): ``roadclass analyze`` on the default 29-minute ride
+(the CSV ``roadclass demo`` writes, 1754 s), as a user runs it -- a fresh process of the
+installed ``roadclass`` script, interpreter start, imports, reading, the estimators and
+usage_profile.json / .html included -- best of ``CLI_REPEAT``; ``ratio = ride duration /
+wall time`` (goal 1e3).  The note gives the import time of the command's modules alone
+(a fresh ``python -c "import ..."``), to show what the imports cost of the total.
 """
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
 
+from benchmarks.goals import Goal
+
 HOURS = 10.0
 BUDGET_MB = 300.0
+CLI_REPEAT = 3
 _ROOT = Path(__file__).resolve().parents[1]
+
+GOALS = {
+    "cli": Goal(measures="duration of the default ride (1754 s) / wall time of `roadclass analyze ride.csv --out DIR` "
+                         f"in a fresh process (imports, reading, estimators, JSON and HTML), best of {CLI_REPEAT}",
+                bound=1e3, why="issue 11, Speed: the default 29 min ride end to end >= 1e3x real time"),
+}
 
 _CHILD = r"""
 import json, sys, time
@@ -143,11 +161,44 @@ def measure(log: Path, out: Path) -> dict:
     return json.loads(r.stdout.strip().splitlines()[-1])
 
 
+def _roadclass() -> list[str]:
+    """The installed ``roadclass`` script beside this interpreter, else ``python -m``."""
+    script = Path(sys.executable).with_name("roadclass")
+    return [str(script)] if script.is_file() else [sys.executable, "-m", "roadclass.scenarios.cli"]
+
+
+def _wall(argv: list[str]) -> float:
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    t0 = time.perf_counter()
+    subprocess.run(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env, check=True, cwd=str(_ROOT))
+    return time.perf_counter() - t0
+
+
+def cli_row(sig: dict, tmp: Path, repeat: int = CLI_REPEAT) -> dict:
+    """``roadclass analyze`` end to end on the default ride (module notes)."""
+    from roadclass.scenarios.sources import write_csv
+
+    log = write_csv(tmp / "ride.csv", sig)
+    real = float(sig["time"][-1] - sig["time"][0]) + 0.01  # n samples at 100 Hz
+    walls = [_wall([*_roadclass(), "analyze", str(log), "--out", str(tmp / f"cli_{k}"), "--quiet"])
+             for k in range(repeat)]
+    imports = min(_wall([sys.executable, "-c", "import roadclass.scenarios.cli.analyze, "
+                         "roadclass.scenarios.usage.analyze, roadclass.scenarios.usage.outputs, "
+                         "roadclass.reports.usage"]) for _ in range(repeat))
+    start = min(_wall([sys.executable, "-c", "pass"]) for _ in range(repeat))
+    wall = min(walls)
+    return {"name": "roadclass analyze, default 29 min ride, fresh process: real time / wall time", "goal": "cli",
+            "ratio": real / wall, "fast_s": wall, "reference_s": real,
+            "note": f"best of {repeat}: {wall:.2f} s (runs {', '.join(f'{w:.2f}' for w in walls)} s); of it "
+                    f"interpreter start {start:.2f} s, imports of the command's modules {imports - start:.2f} s"}
+
+
 def run(repeat: int = 2) -> list[dict]:
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         sig = _base_log()
+        rows.append(cli_row(sig, tmp))
         for fmt, maker in (("CSV", make_long_csv), ("MF4", make_long_mf4)):
             log = tmp / f"ride_10h.{fmt.lower()}"
             n = maker(log, HOURS, sig)

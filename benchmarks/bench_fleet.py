@@ -1,11 +1,14 @@
 """``roadclass fleet`` on Dask: throughput with 1 and 2 workers, the scaling factor, and
 the per-log overhead of the Dask path against a plain loop (issue 11, "Speed").
 
-Scaled down: the issue's 100 one-hour logs (100 h of log, about 15 min of CPU per
-worker count) do not fit a benchmark run on this shared 2-core machine, so the fleet is
-``N_LOGS`` logs of ``LOG_MIN`` minutes each (2 h of log).  The logs are 6-minute windows
-of the default virtual ride's 29-minute log (simulated once), each starting at another
-offset so that no two files have the same content.
+The issue's fleet: ``N_LOGS`` = 100 logs of ``LOG_H`` = 1 h each at 100 Hz (100 h of log;
+the whole benchmark takes about a quarter of an hour on this shared 2-core machine).
+``ROADCLASS_BENCH_FLEET=NxH`` (e.g. ``20x0.1``) runs a smaller fleet for a quick look;
+the rows then say so.  The logs are CSV files of the default virtual ride's 29-minute log
+repeated (as ``bench_analyze.make_long_csv``), log k starting ``OFFSET`` * k samples
+into the ride, so that no two files have the same content (the fleet caches by content
+hash); the ride's rows are formatted once and the time column once for all logs, so
+writing a 34 MB log is a string join (about a second).
 
 Each measurement analyses every log with :func:`roadclass.scenarios.usage.fleet.process_log`
 (read, all three estimators, the usage profile as a dict):
@@ -36,8 +39,19 @@ from pathlib import Path
 
 from benchmarks.goals import Goal
 
-N_LOGS = 20
-LOG_MIN = 6.0
+N_LOGS = 100
+LOG_H = 1.0
+OFFSET = 997  # samples between the starts of consecutive logs in the ride
+
+
+def fleet_size() -> tuple[int, float]:
+    """(logs, hours per log): the issue's 100 x 1 h, or ``ROADCLASS_BENCH_FLEET=NxH``."""
+    env = os.environ.get("ROADCLASS_BENCH_FLEET")
+    if not env:
+        return N_LOGS, LOG_H
+    n, h = env.lower().split("x")
+    return int(n), float(h)
+
 
 GOALS = {
     "throughput": Goal(measures="hours of log analysed / wall hours (real time / wall time), Dask LocalCluster",
@@ -50,22 +64,34 @@ GOALS = {
 }
 
 
-def make_logs(folder: Path, n: int = N_LOGS, minutes: float = LOG_MIN) -> list[Path]:
-    """``n`` CSV logs of ``minutes`` each, windows of the default ride at other offsets."""
-    from roadclass.models.ride import load_ride, virtual_ride
-    from roadclass.scenarios.sources import write_csv
+def make_logs(folder: Path, n: int = N_LOGS, hours: float = LOG_H) -> list[Path]:
+    """``n`` CSV logs of ``hours`` each at 100 Hz (module notes); header and number
+    format of ``scenarios.sources.write_csv`` (time with 15 significant digits, values
+    with 10)."""
+    import numpy as np
+
+    from roadclass.models.ride import CHANNELS, UNITS, load_ride, virtual_ride
     from roadclass.scenarios.validation.virtual_log import DEFAULT_RIDE
 
     sig = virtual_ride(load_ride(DEFAULT_RIDE)).signals
-    total = sig["time"].size
-    m = int(round(minutes * 60 * 100))
-    step = max(1, (total - m) // max(n - 1, 1))
+    fs = 100.0
+    n_base = sig["time"].size
+    m = int(round(hours * 3600 * fs))
+    header = ",".join(f"{c} [{UNITS[c]}]" for c in CHANNELS) + "\n"
+    body = np.column_stack([sig[c] for c in CHANNELS[1:]])
+    fmt = "," + ",".join(["%.10g"] * body.shape[1]) + "\n"
+    rows = [fmt % tuple(r) for r in body.tolist()]
+    times = [f"{i / fs:.15g}" for i in range(m)]
+    reps = -(-m // n_base) + 1
     out = []
     for k in range(n):
-        a = k * step
-        d = {c: v[a:a + m] for c, v in sig.items()}
-        d["time"] = d["time"] - d["time"][0]
-        out.append(write_csv(folder / f"log{k:03d}.csv", d))
+        off = (k * OFFSET) % n_base
+        seq = (rows[off:] + rows[:off]) * reps
+        p = folder / f"log{k:03d}.csv"
+        with open(p, "w", encoding="utf-8", newline="\n") as f:
+            f.write(header)
+            f.write("".join(map(str.__add__, times, seq[:m])))
+        out.append(p)
     return out
 
 
@@ -130,26 +156,30 @@ def _loop(tasks: list[dict], folder: Path) -> float:
 
 
 def run() -> list[dict]:
+    n_logs, hours = fleet_size()
     with tempfile.TemporaryDirectory() as tmp:
-        paths = make_logs(Path(tmp))
+        t0 = time.perf_counter()
+        paths = make_logs(Path(tmp), n_logs, hours)
+        setup = time.perf_counter() - t0
         tasks = _tasks(paths)
-        real = N_LOGS * LOG_MIN * 60
+        real = n_logs * hours * 3600
         loop = _loop(tasks, Path(tmp))
         w1, s1 = _dask(tasks, 1)
         w2, s2 = _dask(tasks, 2)
-    scale = f"{N_LOGS} logs x {LOG_MIN:g} min ({real / 3600:.1f} h of log; the issue's 100 x 1 h scaled down)"
+    issue = "the issue's fleet" if (n_logs, hours) == (100, 1.0) else "ROADCLASS_BENCH_FLEET; the issue's is 100 x 1 h"
+    scale = f"{n_logs} CSV logs x {hours:g} h ({real / 3600:g} h of log, {issue}; written in {setup:.0f} s)"
     return [
         {"name": "fleet, Dask 1 worker: real time / wall time", "goal": "throughput", "ratio": real / w1,
          "fast_s": w1, "reference_s": real,
-         "note": f"{scale}; {w1 / N_LOGS:.2f} s per log; cluster start-up {s1:.1f} s (once per run)"},
+         "note": f"{scale}; {w1 / n_logs:.2f} s per log; cluster start-up {s1:.1f} s (once per run)"},
         {"name": "fleet, Dask 2 workers: real time / wall time", "goal": "throughput", "ratio": real / w2,
          "fast_s": w2, "reference_s": real,
-         "note": f"{scale}; {w2 / N_LOGS:.2f} s per log; cluster start-up {s2:.1f} s"},
+         "note": f"{scale}; {w2 / n_logs:.2f} s per log; cluster start-up {s2:.1f} s"},
         {"name": "fleet: 1 worker / 2 workers (scaling factor)", "goal": "scaling", "ratio": w1 / w2,
          "fast_s": w2, "reference_s": w1, "note": f"{scale}; ideal 2 on 2 idle cores"},
         {"name": "fleet: Dask 1 worker / plain loop (per-log overhead)", "goal": "overhead", "ratio": w1 / loop,
          "fast_s": w1, "reference_s": loop,
-         "note": f"{scale}; plain loop {loop / N_LOGS:.3f} s per log, Dask {w1 / N_LOGS:.3f} s per log "
+         "note": f"{scale}; plain loop {loop / n_logs:.3f} s per log, Dask {w1 / n_logs:.3f} s per log "
                  f"({100 * (w1 / loop - 1):+.1f} %)"},
     ]
 
