@@ -773,10 +773,10 @@ class _Core:
         N <- N Σ P r² / (G Σ r), the updates of the module docstring with G
         cancelled.  Layout: the selected bins of each (buffer, sensor) row are packed to
         the front, in bin order, and the rows laid side by side, arrays (K, rows) with K
-        the most selected bins of any row; the padding has P = E = 0 in the sums and a
-        model of 1 + N / G (no division by zero), so each update is two passes over
-        contiguous arrays and two fused sums, without masks.  Equal to the masked
-        full-spectrum form up to the order of the additions (~1e-15 relative)."""
+        the most selected bins of any row; the padding has P = E = 0 and an infinite
+        model (r = 0 exactly), so each update is two passes over contiguous arrays and
+        two fused sums, without masks.  Equal to the masked full-spectrum form up to the
+        order of the additions (~1e-15 relative)."""
         B, S, nf = P.shape
         tiny = 1e-300
         rows = S * B  # sensor-major: row s * B + b
@@ -786,10 +786,9 @@ class _Core:
             return np.full(B, np.nan)
         order = np.argsort(~s2, axis=1, kind="stable")[:, :k_max]
         msk = np.take_along_axis(s2, order, 1).T
-        one = msk.astype(float)
         Pc = np.where(msk, np.take_along_axis(P.transpose(1, 0, 2).reshape(rows, nf), order, 1).T, 0.0)
         Ec = np.where(msk, np.take_along_axis(E.transpose(1, 0, 2).reshape(rows, nf), order, 1).T, 0.0)
-        Ep = Ec + (1.0 - one)
+        Ep = np.where(msk, Ec, np.inf)  # the padding's r = 1 / inf = 0 exactly: it adds nothing to any sum
         PE = Pc * Ec
         Pm = np.where(msk, Pc, np.inf).min(axis=0)
         N = np.where(np.isfinite(Pm) & (Pm > 0), 0.01 * Pm, 0.0).reshape(S, B)  # start: 1 % of the smallest bin
@@ -804,8 +803,7 @@ class _Core:
                  / np.maximum(ein("kr,kr->r", Ec, r).reshape(S, B).sum(0), tiny))
             np.add(Ep, ((N + tiny) / g).ravel(), out=r)
             np.divide(1.0, r, out=r)
-            N = N * ein("kr,kr,kr->r", Pc, r, r).reshape(S, B) / np.maximum(
-                g * ein("kr,kr->r", one, r).reshape(S, B), tiny)
+            N = N * ein("kr,kr,kr->r", Pc, r, r).reshape(S, B) / np.maximum(g * r.sum(0).reshape(S, B), tiny)
         return np.where(ok & (g > 0), g, np.nan)
 
     @staticmethod
