@@ -770,40 +770,58 @@ class _Core:
 
         With the model m = G E + N and r = G / m = 1 / (E + N / G) the updates read
         G <- Σ P E r² / Σ E r (summed over the buffer's sensors) and
-        N <- N Σ P r² / (G Σ r), the updates of the module docstring with G
-        cancelled.  Layout: the selected bins of each (buffer, sensor) row are packed to
-        the front, in bin order, and the rows laid side by side, arrays (K, rows) with K
+        N <- N Σ P r² / (G Σ r), the updates of the module docstring with G cancelled.
+
+        Layout: the selected bins of each (buffer, sensor) row are packed to the front,
+        in bin order, and the rows laid side by side in a C-ordered array (K, rows), K
         the most selected bins of any row; the padding has P = E = 0 and an infinite
         model (r = 0 exactly), so each update is two passes over contiguous arrays and
-        two fused sums, without masks.  Equal to the masked full-spectrum form up to the
-        order of the additions (~1e-15 relative)."""
+        two fused sums, without masks.  numpy sums such an array over K row by row,
+        vectorised across the columns, i.e. in bin order for each column: adding the
+        padding's exact zeros changes nothing, so a buffer's result does not depend on
+        K or on the other buffers of the call (streaming = batch; a single column is
+        given a second, empty one, as numpy sums a lone column pairwise).  Equal to the
+        masked form of the module docstring up to the order of the additions (~1e-15
+        relative)."""
         B, S, nf = P.shape
         tiny = 1e-300
-        rows = S * B  # sensor-major: row s * B + b
+        rows = S * B  # sensor-major: column s * B + b
         s2 = sel.transpose(1, 0, 2).reshape(rows, nf)
         k_max = int(s2.sum(1).max()) if s2.size else 0
         if k_max == 0:
             return np.full(B, np.nan)
+        cols = max(rows, 2)
         order = np.argsort(~s2, axis=1, kind="stable")[:, :k_max]
+
+        def packed(x, fill):
+            out = np.full((k_max, cols), fill)
+            v = np.take_along_axis(x.transpose(1, 0, 2).reshape(rows, nf), order, 1).T
+            out[:, :rows] = np.where(msk, v, fill)
+            return out
+
         msk = np.take_along_axis(s2, order, 1).T
-        Pc = np.where(msk, np.take_along_axis(P.transpose(1, 0, 2).reshape(rows, nf), order, 1).T, 0.0)
-        Ec = np.where(msk, np.take_along_axis(E.transpose(1, 0, 2).reshape(rows, nf), order, 1).T, 0.0)
-        Ep = np.where(msk, Ec, np.inf)  # the padding's r = 1 / inf = 0 exactly: it adds nothing to any sum
+        Pc = packed(P, 0.0)
+        Ec = packed(E, 0.0)
+        Ep = packed(E, np.inf)  # the padding's r = 1 / inf = 0 exactly: it adds nothing to any sum
         PE = Pc * Ec
-        Pm = np.where(msk, Pc, np.inf).min(axis=0)
+        Pm = packed(P, np.inf).min(axis=0)[:rows]
         N = np.where(np.isfinite(Pm) & (Pm > 0), 0.01 * Pm, 0.0).reshape(S, B)  # start: 1 % of the smallest bin
         ok = np.isfinite(g0) & (g0 > 0)  # without a start value G stays 0: no estimate
         g = np.where(ok, g0, 1.0)
         r = np.empty_like(Pc)
+        t = np.zeros(cols)
         ein = np.einsum
         for _ in range(self.cfg.noise_iterations):
-            np.add(Ep, ((N + tiny) / g).ravel(), out=r)
+            t[:rows] = ((N + tiny) / g).ravel()
+            np.add(Ep, t, out=r)
             np.divide(1.0, r, out=r)
-            g = (ein("kr,kr,kr->r", PE, r, r).reshape(S, B).sum(0)
-                 / np.maximum(ein("kr,kr->r", Ec, r).reshape(S, B).sum(0), tiny))
-            np.add(Ep, ((N + tiny) / g).ravel(), out=r)
+            g = (ein("kr,kr,kr->r", PE, r, r)[:rows].reshape(S, B).sum(0)
+                 / np.maximum(ein("kr,kr->r", Ec, r)[:rows].reshape(S, B).sum(0), tiny))
+            t[:rows] = ((N + tiny) / g).ravel()
+            np.add(Ep, t, out=r)
             np.divide(1.0, r, out=r)
-            N = N * ein("kr,kr,kr->r", Pc, r, r).reshape(S, B) / np.maximum(g * r.sum(0).reshape(S, B), tiny)
+            N = N * ein("kr,kr,kr->r", Pc, r, r)[:rows].reshape(S, B) / np.maximum(
+                g * r.sum(0)[:rows].reshape(S, B), tiny)
         return np.where(ok & (g > 0), g, np.nan)
 
     @staticmethod

@@ -54,7 +54,6 @@ def run(args) -> int:
     from roadclass.scenarios.jsonio import check_writable
     from roadclass.scenarios.usage.analyze import AnalyzeOptions, analyze_log, load_vehicle
     from roadclass.scenarios.usage.outputs import OutputLock, problem_lines, publish, strict_failures
-    from roadclass.scenarios.usage.truth import load_truth
 
     out = Path(args.out)
     if out.exists() and not out.is_dir():
@@ -62,7 +61,11 @@ def run(args) -> int:
     check_writable(out.parent)  # fail before reading a long log (the outputs are made beside --out)
     with OutputLock(out):
         vehicle = load_vehicle(args.vehicle)
-        truth = load_truth(args.truth) if args.truth else None
+        truth = None
+        if args.truth:  # the truth comparison only when asked for (it imports the ride models)
+            from roadclass.scenarios.usage.truth import load_truth
+
+            truth = load_truth(args.truth)
         opts = AnalyzeOptions(variant=args.variant, buffer_s=args.buffer_s, chunk_s=args.chunk_s,
                               timestamps=not args.no_timestamps, slope_source=args.slope_source)
         prof = analyze_log(args.log, vehicle=vehicle, channel_map=_channel_map_arg(args.map), options=opts,

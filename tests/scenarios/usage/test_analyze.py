@@ -541,3 +541,25 @@ def test_a_new_estimator_is_one_registry_entry(clean, tmp_path, monkeypatch):
     # the registry can also be given explicitly: only that estimator then runs
     q = analyze_log(log, options=AnalyzeOptions(variant="ml"), registry={"toy": spec}).to_dict()
     assert list(q["estimators"]) == ["toy"] and q["toy"]["n"] == clean["time"].size
+
+
+# ------------------------------------------------------------------ imports of analyze
+def test_analyze_without_truth_imports_no_plotting_and_no_ride_models(clean, tmp_path):
+    """`roadclass analyze` imports only what it needs (issue 11, Speed): the usage page is
+    hand-written SVG (no matplotlib) and the ride models of the truth comparison (with
+    them scipy.signal's filter design) are imported only for a truth file."""
+    import subprocess
+    import sys
+
+    log = write_csv(tmp_path / "log.csv", clean)
+    probe = ("import json, sys\n"
+             "from roadclass.scenarios.cli import main\n"
+             f"rc = main(['analyze', {str(log)!r}, '--out', {str(tmp_path / 'out')!r}, '--quiet'])\n"
+             "heavy = ('matplotlib', 'roadclass.models.ride', 'roadclass.models.rider', "
+             "'roadclass.scenarios.usage.truth', 'roadclass.scenarios.validation.metrics')\n"
+             "print(json.dumps({'rc': rc, 'loaded': [m for m in heavy if m in sys.modules]}))")
+    res = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    out = json.loads(res.stdout.strip().splitlines()[-1])
+    assert out == {"rc": 0, "loaded": []}
+    assert (tmp_path / "out" / "usage_profile.html").read_text().count("<svg") >= 4
