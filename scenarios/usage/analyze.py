@@ -3,7 +3,8 @@
 :func:`analyze_log` reads the log chunk by chunk (``roadclass.scenarios.sources``),
 plans by walking the estimator registry (``roadclass.estimators.registry``: every
 estimator whose channels the log has runs, each reported with why it ran or not),
-feeds the estimators every chunk, keeps the odometer, and assembles the usage profile
+feeds the estimators the chunks (joined to ``FEED_S`` of log at a time), keeps the
+odometer, and assembles the usage profile
 from what each registry entry contributes.  ``roadclass analyze`` is its command
 (``roadclass.scenarios.cli.analyze``).
 
