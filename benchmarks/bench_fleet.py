@@ -13,14 +13,19 @@ writing a 34 MB log is a string join (about a second).
 Each measurement analyses every log with :func:`roadclass.scenarios.usage.fleet.process_log`
 (read, all three estimators, the usage profile as a dict):
 
-* plain loop: ``process_log`` called on each log in a fresh process, one after another,
-  with one BLAS/OpenMP thread as a Dask worker has (``OMP_NUM_THREADS=1``, ...), so that
-  the ratio is the cost of Dask, not of the thread count;
+* plain loop: ``process_log`` called on each log in a separate process, one after
+  another, with one BLAS/OpenMP thread as a Dask worker has (``OMP_NUM_THREADS=1``,
+  ...), so that the ratio is the cost of Dask, not of the thread count;
 * Dask: :func:`~roadclass.scenarios.usage.fleet.run_tasks` (what ``roadclass fleet``
   runs) on a ``LocalCluster`` of 1 and of 2 worker processes, started before the clock
   starts (the start-up, a few seconds per run, not per log, is given in the note) and
   warmed up with one log each, so the timing is submission, scheduling, the analysis
   in the worker, and the result travelling back.
+
+The plain loop and Dask with 1 worker run alternately on blocks of ``BLOCK`` logs (both
+processes started and warmed up once), so that the overhead ratio compares runs under
+the same load of the shared machine; run one after the other, the other engineers' jobs
+had made it +13 % one time.
 
 Rows: real time / wall time with 1 and with 2 workers (goal 1e3x: the fleet of 100
 one-hour logs in 3 min per core would need 2000x), the scaling factor 1 -> 2 workers
@@ -42,6 +47,7 @@ from benchmarks.goals import Goal
 N_LOGS = 100
 LOG_H = 1.0
 OFFSET = 997  # samples between the starts of consecutive logs in the ride
+BLOCK = 10  # logs per block of the alternating plain-loop / Dask-1-worker measurement
 
 
 def fleet_size() -> tuple[int, float]:
@@ -135,24 +141,72 @@ import json, sys, time
 from roadclass.scenarios.usage.fleet import process_log
 tasks = json.loads(open(sys.argv[1]).read())
 process_log(tasks[0])  # imports and caches, as the workers are warmed up
-t0 = time.perf_counter()
-bad = [r for r in (process_log(t) for t in tasks) if r["status"] != "ok"]
-print(json.dumps({"wall": time.perf_counter() - t0, "bad": [r["error"] for r in bad]}))
+print("ready", flush=True)
+for line in sys.stdin:  # one block of task indices per line; answers its wall time
+    idx = json.loads(line)
+    t0 = time.perf_counter()
+    bad = [r["error"] for r in (process_log(tasks[i]) for i in idx) if r["status"] != "ok"]
+    print(json.dumps({"wall": time.perf_counter() - t0, "bad": bad}), flush=True)
 """
 
 
-def _loop(tasks: list[dict], folder: Path) -> float:
-    """Wall time of the plain loop over the tasks in a fresh single-threaded process."""
+def _loop_vs_dask1(tasks: list[dict], folder: Path, block: int = BLOCK) -> tuple[float, float, float, float]:
+    """The plain loop and Dask with 1 worker over the same logs, alternating block by
+    block (``block`` logs each, which one goes first alternating too), so that both see
+    the same load of the shared machine.  Returns (loop wall, Dask wall, time inside
+    ``process_log`` in the worker, cluster start-up) [s]."""
+    from roadclass.scenarios.usage.fleet import make_client, run_tasks
+
     f = folder / "tasks.json"
     f.write_text(json.dumps(tasks))
     env = {**os.environ, "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
-    r = subprocess.run([sys.executable, "-c", _LOOP, str(f)], capture_output=True, text=True, env=env)
-    if r.returncode:
-        raise RuntimeError(f"bench_fleet: plain loop failed: {r.stderr.strip().splitlines()[-1:]}")
-    out = json.loads(r.stdout.strip().splitlines()[-1])
-    if out["bad"]:
-        raise RuntimeError(f"bench_fleet: {out['bad'][0]}")
-    return out["wall"]
+    proc = subprocess.Popen([sys.executable, "-c", _LOOP, str(f)], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                            text=True, env=env)
+    loop = dask = compute = 0.0
+    try:
+        if proc.stdout.readline().strip() != "ready":
+            raise RuntimeError("bench_fleet: the plain loop's process did not start")
+        t0 = time.perf_counter()
+        client, cluster = make_client(1)  # as roadclass fleet makes it
+        try:
+            run_tasks([{**tasks[0], "key": f"warm-{tasks[0]['key']}"}], lambda r: None, client=client)
+            startup = time.perf_counter() - t0
+
+            def plain(idx):
+                proc.stdin.write(json.dumps(idx) + "\n")
+                proc.stdin.flush()
+                out = json.loads(proc.stdout.readline())
+                if out["bad"]:
+                    raise RuntimeError(f"bench_fleet: {out['bad'][0]}")
+                return out["wall"]
+
+            def on_dask(idx):
+                got = []
+                t1 = time.perf_counter()
+                run_tasks([tasks[i] for i in idx], got.append, client=client)
+                wall = time.perf_counter() - t1
+                bad = [r for r in got if r["status"] != "ok"]
+                if bad:
+                    raise RuntimeError(f"bench_fleet: {bad[0]['path']}: {bad[0]['error']}")
+                return wall, sum(r["compute_s"] for r in got)
+
+            for k, a in enumerate(range(0, len(tasks), block)):
+                idx = list(range(a, min(a + block, len(tasks))))
+                if k % 2:
+                    w, c = on_dask(idx)
+                    loop += plain(idx)
+                else:
+                    loop += plain(idx)
+                    w, c = on_dask(idx)
+                dask += w
+                compute += c
+        finally:
+            client.close()
+            cluster.close()
+    finally:
+        proc.stdin.close()
+        proc.wait(timeout=120)
+    return loop, dask, compute, startup
 
 
 def run() -> list[dict]:
@@ -163,15 +217,15 @@ def run() -> list[dict]:
         setup = time.perf_counter() - t0
         tasks = _tasks(paths)
         real = n_logs * hours * 3600
-        loop = _loop(tasks, Path(tmp))
-        w1, s1 = _dask(tasks, 1)
+        loop, w1, c1, s1 = _loop_vs_dask1(tasks, Path(tmp))
         w2, s2 = _dask(tasks, 2)
     issue = "the issue's fleet" if (n_logs, hours) == (100, 1.0) else "ROADCLASS_BENCH_FLEET; the issue's is 100 x 1 h"
     scale = f"{n_logs} CSV logs x {hours:g} h ({real / 3600:g} h of log, {issue}; written in {setup:.0f} s)"
     return [
         {"name": "fleet, Dask 1 worker: real time / wall time", "goal": "throughput", "ratio": real / w1,
          "fast_s": w1, "reference_s": real,
-         "note": f"{scale}; {w1 / n_logs:.2f} s per log; cluster start-up {s1:.1f} s (once per run)"},
+         "note": f"{scale}; {w1 / n_logs:.2f} s per log, of it {c1 / n_logs:.2f} s inside process_log; cluster "
+                 f"start-up {s1:.1f} s (once per run)"},
         {"name": "fleet, Dask 2 workers: real time / wall time", "goal": "throughput", "ratio": real / w2,
          "fast_s": w2, "reference_s": real,
          "note": f"{scale}; {w2 / n_logs:.2f} s per log; cluster start-up {s2:.1f} s"},
@@ -179,8 +233,9 @@ def run() -> list[dict]:
          "fast_s": w2, "reference_s": w1, "note": f"{scale}; ideal 2 on 2 idle cores"},
         {"name": "fleet: Dask 1 worker / plain loop (per-log overhead)", "goal": "overhead", "ratio": w1 / loop,
          "fast_s": w1, "reference_s": loop,
-         "note": f"{scale}; plain loop {loop / n_logs:.3f} s per log, Dask {w1 / n_logs:.3f} s per log "
-                 f"({100 * (w1 / loop - 1):+.1f} %)"},
+         "note": f"{scale}; alternating blocks of {BLOCK} logs; plain loop {loop / n_logs:.3f} s per log, Dask "
+                 f"{w1 / n_logs:.3f} s per log ({100 * (w1 / loop - 1):+.1f} %; inside process_log "
+                 f"{c1 / n_logs:.3f} s)"},
     ]
 
 
