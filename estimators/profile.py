@@ -818,26 +818,63 @@ class _Core:
 
     def _noise_fit(self, g0: np.ndarray, P: np.ndarray, E: np.ndarray, sel: np.ndarray) -> np.ndarray:
         """Joint maximum-likelihood G_d(n0) and white noise floors N_s (``"robust"``):
-        multiplicative Itakura-Saito updates, vectorised over buffers.  Returns G_d(n0)."""
-        m_ = sel.astype(float)
-        G = np.where(np.isfinite(g0) & (g0 > 0), g0, 0.0)[:, None, None]
-        with np.errstate(invalid="ignore"):
-            Pm = np.where(sel, P, np.inf).min(axis=2, keepdims=True)
-        N = np.where(np.isfinite(Pm) & (Pm > 0), 0.01 * Pm, 0.0)  # start: 1 % of the smallest bin
-        Ez = np.where(sel, E, 0.0)
-        Pz = np.where(sel, P, 0.0)
+        multiplicative Itakura-Saito updates, vectorised over buffers.  Returns G_d(n0).
+
+        With the model m = G E + N and r = G / m = 1 / (E + N / G) the updates read
+        G <- Σ P E r² / Σ E r (summed over the buffer's sensors) and
+        N <- N Σ P r² / (G Σ r), the updates of the module docstring with G cancelled.
+
+        Layout: the selected bins of each (buffer, sensor) row are packed to the front,
+        in bin order, and the rows laid side by side in a C-ordered array (K, rows), K
+        the most selected bins of any row; the padding has P = E = 0 and an infinite
+        model (r = 0 exactly), so each update is two passes over contiguous arrays and
+        two fused sums, without masks.  numpy sums such an array over K row by row,
+        vectorised across the columns, i.e. in bin order for each column: adding the
+        padding's exact zeros changes nothing, so a buffer's result does not depend on
+        K or on the other buffers of the call (streaming = batch; a single column is
+        given a second, empty one, as numpy sums a lone column pairwise).  Equal to the
+        masked form of the module docstring up to the order of the additions (~1e-15
+        relative)."""
+        B, S, nf = P.shape
         tiny = 1e-300
+        rows = S * B  # sensor-major: column s * B + b
+        s2 = sel.transpose(1, 0, 2).reshape(rows, nf)
+        k_max = int(s2.sum(1).max()) if s2.size else 0
+        if k_max == 0:
+            return np.full(B, np.nan)
+        cols = max(rows, 2)
+        order = np.argsort(~s2, axis=1, kind="stable")[:, :k_max]
+
+        def packed(x, fill):
+            out = np.full((k_max, cols), fill)
+            v = np.take_along_axis(x.transpose(1, 0, 2).reshape(rows, nf), order, 1).T
+            out[:, :rows] = np.where(msk, v, fill)
+            return out
+
+        msk = np.take_along_axis(s2, order, 1).T
+        Pc = packed(P, 0.0)
+        Ec = packed(E, 0.0)
+        Ep = packed(E, np.inf)  # the padding's r = 1 / inf = 0 exactly: it adds nothing to any sum
+        PE = Pc * Ec
+        Pm = packed(P, np.inf).min(axis=0)[:rows]
+        N = np.where(np.isfinite(Pm) & (Pm > 0), 0.01 * Pm, 0.0).reshape(S, B)  # start: 1 % of the smallest bin
+        ok = np.isfinite(g0) & (g0 > 0)  # without a start value G stays 0: no estimate
+        g = np.where(ok, g0, 1.0)
+        r = np.empty_like(Pc)
+        t = np.zeros(cols)
+        ein = np.einsum
         for _ in range(self.cfg.noise_iterations):
-            mdl = np.where(sel, G * Ez + N + tiny, 1.0)  # 1 outside sel: no 0/0 for a left-out sensor
-            r1 = m_ / mdl
-            r2 = Pz / mdl**2
-            G = G * (r2 * Ez).sum((1, 2), keepdims=True) / np.maximum((r1 * Ez).sum((1, 2), keepdims=True), tiny)
-            mdl = np.where(sel, G * Ez + N + tiny, 1.0)  # 1 outside sel: no 0/0 for a left-out sensor
-            r1 = m_ / mdl
-            r2 = Pz / mdl**2
-            N = N * r2.sum(2, keepdims=True) / np.maximum(r1.sum(2, keepdims=True), tiny)
-        out = G[:, 0, 0]
-        return np.where(out > 0, out, np.nan)
+            t[:rows] = ((N + tiny) / g).ravel()
+            np.add(Ep, t, out=r)
+            np.divide(1.0, r, out=r)
+            g = (ein("kr,kr,kr->r", PE, r, r)[:rows].reshape(S, B).sum(0)
+                 / np.maximum(ein("kr,kr->r", Ec, r)[:rows].reshape(S, B).sum(0), tiny))
+            t[:rows] = ((N + tiny) / g).ravel()
+            np.add(Ep, t, out=r)
+            np.divide(1.0, r, out=r)
+            N = N * ein("kr,kr,kr->r", Pc, r, r)[:rows].reshape(S, B) / np.maximum(
+                g * r.sum(0)[:rows].reshape(S, B), tiny)
+        return np.where(ok & (g > 0), g, np.nan)
 
     def contact_nll(self, vbar: np.ndarray, resp: np.ndarray, lengths: np.ndarray, reference: float) -> np.ndarray:
         """Whittle negative log-likelihood summed over B buffers (every sensor taking
