@@ -16,10 +16,16 @@ listed as a ``unit_assumed`` problem.
 
 Reading
 -------
-The file is read in blocks of about :data:`BLOCK_CHARS` characters: numpy's C reader
-parses a block (empty cells replaced by a sentinel number first); only a block it
+The file is read in blocks of about :data:`BLOCK_CHARS` characters.  With pyarrow
+installed (the ``fleet`` extra) and :data:`FAST_READER` true, pyarrow's multi-threaded
+CSV reader parses a block (every column as float64, an empty cell as "no sample");
+a block it refuses, or that holds a ``#`` (comments) or a ``(`` (pyarrow takes
+``nan(...)`` for NaN, the numpy path refuses it), goes to the numpy path: numpy's C
+reader (empty cells replaced by a sentinel number first), and only a block that one
 refuses is parsed row by row, which is also where the error messages with line and
-column come from.  Line numbers count every line of the file (comments included).
+column come from.  Both parsers round the same text to the same float64 (correctly
+rounded decimal conversion); the tests run on both paths.  Line numbers count every
+line of the file (comments included).
 
 Bounded resources: a header line longer than
 :data:`~roadclass.scenarios.sources.options.MAX_HEADER_CHARS`, a data line longer than
@@ -45,13 +51,30 @@ from roadclass.scenarios.sources.options import MAX_HEADER_CHARS, MAX_LINE_CHARS
 from roadclass.scenarios.sources.resample import channel_streams, time_too_large
 from roadclass.scenarios.sources.units import columns_in_units, resolve_unit, unit_assumed
 
-__all__ = ["FORMAT", "BLOCK_CHARS", "CsvSource", "open_csv", "sniff_csv", "write_csv"]
+__all__ = ["FORMAT", "BLOCK_CHARS", "FAST_READER", "CsvSource", "open_csv", "sniff_csv", "write_csv"]
 
 #: Rows of a CSV log are read in blocks of about this many characters.
-BLOCK_CHARS = 1 << 20
+BLOCK_CHARS = 1 << 22
+#: Whether blocks are parsed with pyarrow's CSV reader when pyarrow is installed
+#: (False: always the numpy path; the tests run both).
+FAST_READER = True
+#: pyarrow parses a block in pieces of this many bytes, on its thread pool.
+_ARROW_PIECE = 1 << 20
 #: Empty CSV cells are replaced by this number before parsing and mean "no sample".
 _SENTINEL_TEXT = "-1.7976931348623157e308"
 _SENTINEL = -np.finfo(float).max
+
+
+def _arrow():
+    """``(pyarrow, pyarrow.csv)`` if the fast reader is on and pyarrow is installed, else None."""
+    if not FAST_READER:
+        return None
+    try:
+        import pyarrow
+        import pyarrow.csv
+    except ImportError:
+        return None
+    return pyarrow, pyarrow.csv
 
 
 def _loadtxt(lines: list[str], delim: str) -> np.ndarray:
@@ -176,6 +199,7 @@ class CsvSource:
         self.cols = [s.index for s in specs]
         self.last_time = -math.inf
         self.n_rows = 0
+        self._pa = _arrow()
 
     @property
     def exhausted(self) -> bool:
@@ -208,14 +232,18 @@ class CsvSource:
             block, self._carry = "".join(pieces), data[cut + 1:]
             break
         first_line = self.line + 1
-        lines = block.split("\n")
-        if lines and lines[-1] == "":
-            lines.pop()
-        self.line += len(lines)
         unterminated = self._eof and not block.endswith("\n") and bool(block)
-        arr = self._parse(block, lines, first_line, unterminated) if lines else np.empty((0, self.ncols))
-        if arr.shape[0]:
-            self._feed(arr, lines, first_line)
+        self.line += block.count("\n") + unterminated
+        cols = self._parse_arrow(block) if block else None
+        lines = None
+        if cols is None:
+            lines = block.split("\n")
+            if lines and lines[-1] == "":
+                lines.pop()
+            arr = self._parse(block, lines, first_line, unterminated) if lines else np.empty((0, self.ncols))
+            cols = [arr[:, j] for j in range(self.ncols)]
+        if cols[0].size:
+            self._feed(cols, block, lines, first_line)
         if self._eof:
             self.close()
             for c in self.channels:
@@ -223,6 +251,36 @@ class CsvSource:
                 c.known_t = math.inf
             if self.n_rows == 0:
                 raise ValueError(f"{self.path}: header but no data rows")
+
+    def _parse_arrow(self, block: str) -> list[np.ndarray] | None:
+        """The columns of a block parsed by pyarrow (an empty cell as the sentinel), or
+        None where the numpy path has to decide (no pyarrow, comments, ``(``, or a
+        block pyarrow refuses: the numpy path gives the same values or the error)."""
+        if self._pa is None or "#" in block or "(" in block:
+            return None
+        pa, pacsv = self._pa
+        names = [f"c{j}" for j in range(self.ncols + self.trailing)]
+        try:
+            table = pacsv.read_csv(
+                pa.py_buffer(block.encode("utf-8")),
+                read_options=pacsv.ReadOptions(column_names=names, use_threads=True, block_size=_ARROW_PIECE),
+                parse_options=pacsv.ParseOptions(delimiter=self.delim, quote_char='"', newlines_in_values=False,
+                                                 ignore_empty_lines=True),
+                convert_options=pacsv.ConvertOptions(column_types={n: pa.float64() for n in names},
+                                                     null_values=[""], quoted_strings_can_be_null=True))
+        except (pa.ArrowInvalid, pa.ArrowNotImplementedError, pa.ArrowTypeError):
+            return None
+        if self.trailing:
+            last = table.column(self.ncols)
+            if last.null_count != len(last):
+                return None
+        cols = []
+        for j in range(self.ncols):
+            col = table.column(j)
+            if col.null_count:
+                col = col.fill_null(_SENTINEL)
+            cols.append(np.asarray(col.to_numpy(), dtype=float))
+        return cols
 
     def _parse(self, block, lines, first_line, unterminated) -> np.ndarray:
         """Parse a block of rows: numpy's C reader first; empty cells are replaced by a
@@ -305,30 +363,33 @@ class CsvSource:
                     return first_line + i
         return first_line + row
 
-    def _feed(self, arr: np.ndarray, lines, first_line) -> None:
-        t = arr[:, self.time_col]
+    def _feed(self, cols: list[np.ndarray], block: str, lines, first_line) -> None:
+        def line_of(r):  # the line of data row r, for a message (the lines are split only then)
+            return self._row_line(block.split("\n") if lines is None else lines, first_line, r)
+
+        t = cols[self.time_col]
         bad = (t == _SENTINEL) | ~np.isfinite(t)
         if bad.any():
             r = int(np.argmax(bad))
             what = "empty" if t[r] == _SENTINEL else f"{t[r]:g}"
-            raise ValueError(f"{self.path}: line {self._row_line(lines, first_line, r)}: time is {what}")
+            raise ValueError(f"{self.path}: line {line_of(r)}: time is {what}")
         t = t * self.time_scale
         big = np.abs(t) > MAX_TIME_S
         if big.any():
             r = int(np.argmax(big))
-            raise ValueError(time_too_large(f"{self.path}: line {self._row_line(lines, first_line, r)}",
+            raise ValueError(time_too_large(f"{self.path}: line {line_of(r)}",
                                             float(t[r]), self.last_time if r == 0 else float(t[r - 1])))
         back = np.flatnonzero(np.diff(np.concatenate(([self.last_time], t))) < 0)
         if back.size:
             r = int(back[0])
             before = self.last_time if r == 0 else t[r - 1]
             raise ValueError(
-                f"{self.path}: line {self._row_line(lines, first_line, r)}: time goes backwards "
+                f"{self.path}: line {line_of(r)}: time goes backwards "
                 f"from {before:.9g} s to {t[r]:.9g} s")
         self.last_time = float(t[-1])
         self.n_rows += t.size
         for c, col in zip(self.channels, self.cols):
-            x = arr[:, col]
+            x = cols[col]
             present = x != _SENTINEL
             if present.all():
                 c.add(t, x * c.scale if c.scale != 1.0 else x)

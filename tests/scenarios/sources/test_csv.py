@@ -17,6 +17,8 @@ from roadclass.scenarios.sources import (
     write_csv,
 )
 
+from roadclass.scenarios.sources.channel_map import as_channel_map
+
 from .logfiles import csv_file, problem
 
 
@@ -113,3 +115,66 @@ def test_write_csv_round_trip(tmp_path):
 def test_write_csv_errors(tmp_path, sig, units, match):
     with pytest.raises(ValueError, match=match):
         write_csv(tmp_path / "x.csv", sig, units)
+
+
+# Cells whose float64 value is Python's float() of the text (correctly rounded decimal
+# conversion, the reference both parsers must meet): signs, no digits before or after
+# the point, exponents, under- and overflow, subnormals, 17 significant digits, blanks
+# around a cell, a quoted cell, nan/inf spellings.
+_EDGE_CELLS = ["-0", "+1.5", ".5", "5.", "0001.5000", "1e5", "1E+05", "1.5e0009", "1e-400", "1e400", "-1e400",
+               "1.7976931348623157e308", "1.7976931348623159e308", "4.9e-324", "2.4703282292062328e-324",
+               "2.4703282292062327e-324", "0.1e-310", "123456789012345678901234567890",
+               "3.14159265358979323846264338327950288", " 1.25", "1.25 ", "\t2.5", '"36"', "nan", "NaN", "-inf",
+               "Infinity"]
+
+
+def test_both_parsers_round_the_same_text_to_the_same_float(tmp_path, monkeypatch, csv_parser):
+    """Cell by cell the value is float(text) bit for bit, on the pyarrow and the numpy path,
+    with empty cells (no sample) and a trailing delimiter in the same file."""
+    calls = []
+    real = csv_format._loadtxt
+    monkeypatch.setattr(csv_format, "_loadtxt", lambda *a: calls.append(1) or real(*a))
+    rng = np.random.default_rng(3)
+    cells = _EDGE_CELLS + [repr(float(v)) for v in rng.standard_normal(200) * 10.0 ** rng.integers(-30, 30, 200)]
+    cells += [f"{v:.10g}" for v in rng.standard_normal(200)]
+    rows = "".join(f"{k / 100:.2f},{c},{'' if k % 3 else c},\n" for k, c in enumerate(cells))
+    p = csv_file(tmp_path, "time [s],a,b,\n" + rows)
+    src = csv_format.open_csv(p, csv_format.ReadOptions(), as_channel_map(None), [])
+    try:
+        while not src.exhausted:
+            src.advance()
+        got = {c.name: c for c in src.channels}
+        expected = np.array([float(c.strip().strip('"')) for c in cells])
+        finite = np.isfinite(expected)
+        # a channel keeps its finite samples (NaN/inf are invalid samples: counted, not kept)
+        assert got["a"].xv.tobytes() == expected[finite].tobytes()
+        assert got["a"].n_invalid == int((~finite).sum())
+        k = np.arange(len(cells))
+        assert got["b"].xv.tobytes() == expected[(k % 3 == 0) & finite].tobytes()
+        assert got["b"].n == int((k % 3 == 0).sum())  # the empty cells are no samples
+        assert bool(calls) == (csv_parser == "numpy")  # pyarrow parsed the whole file itself
+    finally:
+        src.close()
+
+
+def test_the_fast_path_is_pyarrow(tmp_path, monkeypatch, csv_parser):
+    """With pyarrow, a plain block never reaches numpy's reader; with a comment it does."""
+    calls = []
+    real = csv_format._loadtxt
+    monkeypatch.setattr(csv_format, "_loadtxt", lambda *a: calls.append(1) or real(*a))
+    read_log(csv_file(tmp_path, "time,speed\n0,1\n0.01,2\n", "plain.csv"))
+    assert bool(calls) == (csv_parser == "numpy")
+    calls.clear()
+    read_log(csv_file(tmp_path, "time,speed\n0,1\n# note\n0.01,2\n", "comment.csv"))
+    assert calls
+
+
+@pytest.mark.parametrize("cell", ["nan(1)", "nan()", "1_000", "0x10", "1.5f", "1 5", "--1", "1e", "true"])
+def test_cells_no_parser_takes(tmp_path, cell):
+    """pyarrow would read nan(...) as NaN; both paths refuse it like any other non-number."""
+    p = csv_file(tmp_path, f"time,speed\n0,1\n0.01,{cell}\n")
+    if cell == "1_000":  # Python's float() takes the underscore (the row-by-row parser uses it)
+        np.testing.assert_array_equal(read_log(p)["speed"], [1.0, 1000.0])
+        return
+    with pytest.raises(ValueError, match=r"line 3, column 'speed': .* is not a number"):
+        read_log(p)
