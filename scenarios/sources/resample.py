@@ -300,9 +300,12 @@ class ChannelStream:
 
     def resample(self, tg: np.ndarray, tol: float) -> np.ndarray:
         """Values on the grid times ``tg`` (see the module notes)."""
-        y = np.full(tg.size, np.nan)
+        y = self._on_grid(tg, tol)
         tv, xv, n = self.tv, self.xv, self.tv.size
-        if n:
+        if y is None and not n:
+            y = np.full(tg.size, np.nan)
+        elif y is None:
+            y = np.full(tg.size, np.nan)
             a = np.searchsorted(tv, tg + tol, side="right") - 1
             ac = np.clip(a, 0, n - 1)
             bc = np.minimum(ac + 1, n - 1)
@@ -332,6 +335,27 @@ class ChannelStream:
             self.nan_runs += int(starts)
         self._prev_nan = bool(nan[-1]) if tg.size else self._prev_nan
         return y
+
+    def _on_grid(self, tg: np.ndarray, tol: float) -> np.ndarray | None:
+        """The values when every grid time has a sample within ``tol`` (a channel logged at
+        fs on the grid, the usual case), else None.  What :meth:`resample` computes then
+        (every grid time *exact*: the last sample <= t + tol, within tol), without a
+        search per grid time; the anti-alias mode filters even those, so it has none."""
+        tv, m = self.tv, tg.size
+        if self.mode == "anti-alias" or not m or not tv.size:
+            return None
+        a0 = int(np.searchsorted(tv, tg[0] + tol, side="right")) - 1
+        if a0 < 0 or a0 + m > tv.size:
+            return None
+        seg = tv[a0:a0 + m]
+        if not (np.abs(tg - seg) <= tol).all():
+            return None
+        # the sample after each one lies beyond its grid time + tol (so it is the last one <= t + tol)
+        if m > 1 and not (seg[1:] > tg[:-1] + tol).all():
+            return None
+        if a0 + m < tv.size and not tv[a0 + m] > tg[-1] + tol:
+            return None
+        return self.xv[a0:a0 + m].copy()
 
     def _filter(self, tg, sel, y) -> None:
         half, tab_t, tab_h = antialias_kernel(self.opts.fs)
@@ -571,11 +595,16 @@ class CommonTimeBase:
                 prev = max(prev, float(tv[i - 1]))
             j = int(np.searchsorted(tv, horizon, side="right"))
             if i < tv.size:
-                parts.append(tv[i:j + 1])
+                part = tv[i:j + 1]
+                # channels on the same time stamps (one CSV row, one MF4 channel group) add
+                # nothing to the union's gaps: each set of time stamps is taken once
+                if not any(q.size == part.size and q[0] == part[0] and np.array_equal(q, part) for q in parts):
+                    parts.append(part)
         if not math.isfinite(prev):
             return None
         u = np.concatenate([[prev]] + parts) if parts else np.array([prev])
-        u.sort(kind="stable")
+        if len(parts) > 1:  # one part lies after prev (its samples are > s >= prev): sorted already
+            u.sort(kind="stable")
         d = np.diff(u)
         big = np.flatnonzero((d > tj) & (u[:-1] <= end + self._tol))
         if big.size:
