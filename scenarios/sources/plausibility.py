@@ -206,6 +206,44 @@ def _runs(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.flatnonzero(d == 1), np.flatnonzero(d == -1)
 
 
+def _glitches(pad: np.ndarray, x: np.ndarray, fin: np.ndarray, thr: float) -> np.ndarray:
+    """Which samples of ``x`` lie further than ``thr`` from the median of the finite
+    samples of the five around them (``pad``: ``x`` with two samples of context, or NaN,
+    on each side; at least three finite ones needed).
+
+    The median is sorted out only where a sample can be a glitch: one further than
+    ``thr`` from the median has, among its (at least two) finite neighbours, at most
+    one within ``thr`` (the median lies between two order statistics that are both
+    further), so a sample whose two next neighbours are finite and within ``thr`` is
+    none.  That holds for the floating-point differences too (rounding is monotonic;
+    the midpoint of two floats lies between them), as long as no value is infinite
+    or near overflow: then every sample is sorted out, as before.
+    """
+    n = x.size
+    with np.errstate(invalid="ignore", over="ignore"):
+        nan = np.isnan(pad)
+        vals = pad[~nan]
+        if vals.size and not (np.abs(vals).max() < 1e300):  # an inf, or a value near overflow
+            rows = np.arange(n)
+        else:
+            near = np.abs(np.diff(pad)) <= thr  # |pad[i+1] - pad[i]|; False next to a NaN
+            # x[i] = pad[i + 2]: its left neighbour's difference is near[i + 1], its right one near[i + 2]
+            rows = np.flatnonzero(fin & ~(near[1:n + 1] & near[2:n + 2]))
+        glitch = np.zeros(n, bool)
+        if not rows.size:
+            return glitch
+        w = np.lib.stride_tricks.sliding_window_view(pad, 5)[-n:][rows]
+        # the median of the finite samples of each window (NaN count differs per row)
+        srt = np.sort(w, axis=1)  # NaN last
+        cnt = np.isfinite(w).sum(axis=1)
+        lo_i = np.clip((cnt - 1) // 2, 0, 4)
+        hi_i = np.clip(cnt // 2, 0, 4)
+        k = np.arange(rows.size)
+        med = 0.5 * (srt[k, lo_i] + srt[k, hi_i])
+        glitch[rows] = fin[rows] & (cnt >= 3) & (np.abs(x[rows] - med) > thr)
+    return glitch
+
+
 class _Count:
     """Samples of one kind found in one channel: count and first time."""
 
@@ -487,16 +525,7 @@ class PlausibilityChecker:
             pad = np.concatenate((xx, np.full(2, np.nan)))
             if ctx.size < 2:
                 pad = np.concatenate((np.full(2 - ctx.size, np.nan), pad))
-            w = np.lib.stride_tricks.sliding_window_view(pad, 5)[-n:]
-            with np.errstate(invalid="ignore"):
-                # the median of the finite samples of each window (NaN count differs per row)
-                srt = np.sort(w, axis=1)  # NaN last
-                cnt = np.isfinite(w).sum(axis=1)
-                lo_i = np.clip((cnt - 1) // 2, 0, 4)
-                hi_i = np.clip(cnt // 2, 0, 4)
-                rows = np.arange(n)
-                med = 0.5 * (srt[rows, lo_i] + srt[rows, hi_i])
-                glitch = fin & (cnt >= 3) & (np.abs(x - med) > thr)
+            glitch = _glitches(pad, x, fin, thr)
         kind = np.zeros(n, np.int8)
         kind[glitch] = 1
         kind[out_r] = 3

@@ -95,6 +95,44 @@ def test_glitch_within_range_is_found_by_the_median_of_its_neighbours():
     assert np.abs(out["speed"] - CLEAN["speed"]).max() < 0.01
 
 
+@pytest.mark.parametrize("seed", range(4))
+def test_glitches_are_those_of_the_median_of_five(seed):
+    """A noisy roll with spikes, ties, NaN samples and runs (and a sample near overflow),
+    read in chunks of random lengths: the glitch samples are exactly those further than
+    the threshold from statistics.median of the finite samples among the five around
+    them (at least three), the definition in the module notes."""
+    import statistics
+
+    rng = np.random.default_rng(seed)
+    n = 4000
+    t = np.arange(n) / FS
+    x = np.round(0.3 * np.sin(t) + 0.05 * rng.standard_normal(n), 2)  # rounded: ties in the windows
+    spikes = rng.choice(n, 80, replace=False)
+    x[spikes] += rng.choice([-0.5, 0.5, 0.12], 80)
+    x[rng.random(n) < 0.1] = np.nan
+    for a in rng.choice(n - 10, 8, replace=False):
+        x[a:a + rng.integers(1, 6)] = np.nan
+    x = np.clip(x, -1.1, 1.1)
+    huge = int(rng.integers(100, n - 100))
+    x[huge] = 1e301  # out of range (not a glitch by kind); its chunk takes the sorting branch
+    thr = max(LIMITS["roll"].glitch_floor, LIMITS["roll"].glitch_rate * 2 / FS)
+    pad = np.concatenate(([np.nan] * 2, x, [np.nan] * 2))
+    expected = 0
+    for i in range(n):
+        w = [v for v in pad[i:i + 5] if np.isfinite(v)]
+        if np.isfinite(x[i]) and abs(x[i]) <= 1.2 and len(w) >= 3 and abs(x[i] - statistics.median(w)) > thr:
+            expected += 1
+    c = PlausibilityChecker(FS, repair_s=0.05)
+    a = 0
+    while a < n:
+        b = min(n, a + int(rng.integers(1, 700)))
+        c.check({"time": t[a:b], "roll": x[a:b]})
+        a = b
+    c.finish()
+    found = sum(p.count for p in c.problems if p.kind == "glitch" and p.channel == "roll")
+    assert expected > 50 and found == expected
+
+
 def test_not_available_code_in_logger_units_is_named(tmp_path):
     """0xFFFF * 0.01 km/h = 655.35 km/h: a 'not available' code in the log's unit."""
     t = np.arange(3000) / FS
