@@ -13,6 +13,12 @@ number its samples 0, 1, 2, ... as if they were seconds): a canonical or mapped 
 found only there is refused; another channel there is skipped (a ``no_master``
 problem).  The number of channels is bounded by ``ReadOptions.max_channels``.
 
+Reading is bounded in memory: each channel group is read a block of records at a time
+(about :data:`_RECORD_BYTES` bytes; ``MDF.select`` with a record offset and count), all
+the group's channels from one read, the group furthest behind in time first; a
+finalised file is handed to asammdf as an open file, so that it reads with seek/read
+instead of mapping the whole file (every page of a mapping it touched stayed resident).
+
 Before asammdf sees a file, its block structure is walked (:func:`check_mdf_structure`):
 a file cut off while being written (logger power loss, an aborted copy) has blocks
 pointing beyond its end, on which asammdf may fail with an unclear message.
@@ -49,6 +55,8 @@ __all__ = ["FORMAT", "MDF_IDS", "UNFIN_DATA_LENGTH_FLAGS", "DATA_BLOCK_IDS", "Md
 MDF_IDS = (b"MDF     ", b"UnFinMF ")
 #: Unfinalisation flags meaning "update the length of the last DT / RD block" (MDF 4.1).
 UNFIN_DATA_LENGTH_FLAGS = 0x4 | 0x8
+#: Records of a channel group are read in blocks of about this many bytes.
+_RECORD_BYTES = 1 << 22
 #: Blocks that hold data, no links.
 DATA_BLOCK_IDS = (b"##DT", b"##RD", b"##SD", b"##DV", b"##DI", b"##RV", b"##RI")
 
@@ -198,14 +206,23 @@ class Mf4Source:
             raise ValueError(f"{path}: empty file")
         ident = check_mdf_structure(path)
         message = None
+        self._file = None
         with _QuietUnraisable(), contextlib.redirect_stdout(io.StringIO()):  # asammdf prints tracebacks
             try:
-                self.mdf = asammdf.MDF(path)  # an unfinalised file is finalised in a temporary copy
+                if ident.finalised:
+                    # an open file, not the path: asammdf then reads with seek/read instead of
+                    # mapping the whole file into memory (every page it touched stayed resident)
+                    self._file = open(path, "rb")
+                    self.mdf = asammdf.MDF(self._file)
+                else:
+                    self.mdf = asammdf.MDF(path)  # finalised by asammdf in a temporary copy
             except Exception as exc:  # asammdf raises many kinds on bad files
                 message = f"{type(exc).__name__}: {exc}"
             if message is not None:
                 gc.collect()
         if message is not None:
+            if self._file is not None:
+                self._file.close()
             if not ident.finalised:
                 raise ValueError(f"{path}: cannot read unfinalised MF4 (identification 'UnFinMF', flags "
                                  f"0x{ident.unfinalised_flags:04x}): asammdf could not finalise it: {message}")
@@ -300,30 +317,49 @@ class Mf4Source:
         self.time_channel, self.time_unit = "time", "s"
         chans = channel_streams(specs, raw_names, [f"channel {r!r}" for r in raw_names], self.opts,
                                 self.problems, str(self.path))
-        self.channels, self._iters, self._pending = [], [], []
+        # the channels are read group by group, a block of records at a time: one read of a
+        # group's records serves all its channels (never the whole file at once)
+        by_group: dict[int, list] = {}
         for c, spec in zip(chans, specs):
             g, i = found[raw_names[spec.index]]
-            try:
-                it = mdf.iter_get(raw_names[spec.index], group=g, index=i)
-                first = next(it, None)
-            except Exception as exc:
-                raise self._fail(f"channel {c.raw_name!r}", exc) from None
-            if first is not None:
-                samples = np.asarray(first.samples)
-                if samples.ndim != 1 or samples.dtype.kind not in "biuf":
+            by_group.setdefault(g, []).append((c, (raw_names[spec.index], g, i)))
+        self.channels = []
+        self._groups: list[_Group] = []
+        for g, members in by_group.items():
+            cg = mdf.groups[g].channel_group
+            record = int(cg.samples_byte_nr) + int(getattr(cg, "invalidation_bytes_nr", 0) or 0)
+            grp = _Group(g, [c for c, _ in members], [r for _, r in members], max(1024, _RECORD_BYTES // max(record, 1)))
+            first = self._select(grp)
+            keep = []
+            for c, ref, sig in zip(grp.chans, grp.refs, first):
+                samples = np.asarray(sig.samples)
+                if samples.size and (samples.ndim != 1 or samples.dtype.kind not in "biuf"):
                     self.problems.append(LogProblem("skipped_channel", c.name, 1,
                                                     f"{c.raw_name!r} is not a numeric channel; skipped"))
                     continue
-            self.channels.append(c)
-            self._iters.append(it)
-            self._pending.append(first)
+                keep.append((c, ref, sig))
+            if keep:
+                grp.chans, grp.refs, grp.pending = [k[0] for k in keep], [k[1] for k in keep], [k[2] for k in keep]
+                self.channels.extend(grp.chans)
+                self._groups.append(grp)
+        order = {id(c): k for k, c in enumerate(chans)}
+        self.channels.sort(key=lambda c: order[id(c)])  # the channels in the order of the log's list
         if not self.channels:
             raise ValueError(f"{self.path}: no numeric data channels")
         g0 = found[self.channels[0].raw_name][0]
         if g0 in masters:
             self.time_channel = mdf.groups[g0].channels[masters[g0]].name or "time"
-        if all(p is None for p in self._pending):
+        if all(not grp.pending[0].samples.size for grp in self._groups):
             raise ValueError(f"{self.path}: header but no samples")
+
+    def _select(self, grp: "_Group") -> list:
+        """The signals of the channels of ``grp`` from its next record on (one block of records)."""
+        try:
+            with contextlib.redirect_stdout(io.StringIO()):  # asammdf prints read rates on slow reads
+                return self.mdf.select(grp.refs, record_offset=grp.offset, record_count=grp.block)
+        except Exception as exc:
+            names = ", ".join(repr(c.raw_name) for c in grp.chans)
+            raise self._fail(f"channel{'s' if len(grp.chans) > 1 else ''} {names}", exc) from None
 
     @property
     def exhausted(self) -> bool:
@@ -340,38 +376,50 @@ class Mf4Source:
                     mdf.close()
                 except Exception:
                     pass
+        f = getattr(self, "_file", None)
+        if f is not None:
+            self._file = None
+            f.close()
 
     def advance(self) -> None:
-        """Read the next fragment of the channel that is furthest behind."""
-        live = [k for k, c in enumerate(self.channels) if not c.done]
+        """Read the next block of records of the channel group that is furthest behind."""
+        live = [grp for grp in self._groups if not grp.chans[0].done]
         if not live:
             return
-        k = min(live, key=lambda k: self.channels[k].known_t)
-        c = self.channels[k]
-        sig = self._pending[k]
-        if sig is not None:
-            self._pending[k] = None
-        else:
-            try:
-                sig = next(self._iters[k], None)
-            except Exception as exc:
-                raise self._fail(f"channel {c.raw_name!r}", exc) from None
-        if sig is None:
-            c.done, c.known_t = True, math.inf
+        grp = min(live, key=lambda grp: min(c.known_t for c in grp.chans))
+        sigs, grp.pending = grp.pending, None
+        if sigs is None:
+            sigs = self._select(grp)
+        n = 0
+        for c, sig in zip(grp.chans, sigs):
+            t = np.asarray(sig.timestamps, dtype=float)
+            x = np.asarray(sig.samples, dtype=float) * c.scale
+            inv = getattr(sig, "invalidation_bits", None)
+            if inv is not None:
+                x = x.copy()
+                x[np.asarray(inv, dtype=bool)] = np.nan
+            if t.size != x.size:
+                raise ValueError(f"{self.path}: channel {c.raw_name!r}: {x.size} samples but {t.size} time stamps")
+            c.add(t, x)
+            if t.size:
+                c.known_t = max(c.known_t, float(t[-1]))
+            n = max(n, t.size)
+        grp.offset += n
+        if n < grp.block:  # the group's last records
+            for c in grp.chans:
+                c.done, c.known_t = True, math.inf
             if self.exhausted:
                 self.close()
-            return
-        t = np.asarray(sig.timestamps, dtype=float)
-        x = np.asarray(sig.samples, dtype=float) * c.scale
-        inv = getattr(sig, "invalidation_bits", None)
-        if inv is not None:
-            x = x.copy()
-            x[np.asarray(inv, dtype=bool)] = np.nan
-        if t.size != x.size:
-            raise ValueError(f"{self.path}: channel {c.raw_name!r}: {x.size} samples but {t.size} time stamps")
-        c.add(t, x)
-        if t.size:
-            c.known_t = max(c.known_t, float(t[-1]))
+
+
+class _Group:
+    """One channel group while it is read: its channels, their (name, group, index), the
+    next record, the records per read and the signals already read but not yet handed on."""
+
+    __slots__ = ("g", "chans", "refs", "offset", "block", "pending")
+
+    def __init__(self, g: int, chans: list, refs: list, block: int):
+        self.g, self.chans, self.refs, self.offset, self.block, self.pending = g, chans, refs, 0, block, None
 
 
 def write_mf4(path, signals: Mapping[str, np.ndarray], units: Mapping[str, str] | None = None) -> Path:

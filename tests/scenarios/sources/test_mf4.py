@@ -58,6 +58,27 @@ def test_mf4_multi_rate_units_and_map(tmp_path):
         np.testing.assert_allclose(whole[k], d[k], rtol=0, atol=1e-15)
 
 
+def test_mf4_is_read_in_blocks_of_records(tmp_path, monkeypatch):
+    """A group is read a block of records at a time (the memory of a block, not of the
+    file), and the values do not depend on the block: 1024 records per read give the
+    chunks of one read per group bit for bit."""
+    from roadclass.scenarios.sources import mf4 as mf4_format
+
+    p = multi_rate_mf4(tmp_path / "ride.mf4")
+    cmap = ["speed=VehSpd", "defl_front=SusF", "roll=Lean", "accel_x=AccX"]
+    monkeypatch.setattr(mf4_format, "_RECORD_BYTES", 1 << 30)
+    whole = read_log(p, chunk_s=3.0, channel_map=cmap)
+    reads = []
+    real = mf4_format.Mf4Source._select
+    monkeypatch.setattr(mf4_format.Mf4Source, "_select", lambda self, grp: reads.append(grp.block) or real(self, grp))
+    monkeypatch.setattr(mf4_format, "_RECORD_BYTES", 1)  # the floor: 1024 records
+    blocks = read_log(p, chunk_s=3.0, channel_map=cmap)
+    assert set(reads) == {1024} and len(reads) >= 10_000 // 1024  # the 500 Hz group alone: 10 000 records
+    assert list(blocks) == list(whole)
+    for k in whole:
+        assert blocks[k].tobytes() == whole[k].tobytes()
+
+
 def test_write_mf4_round_trip(tmp_path):
     pytest.importorskip("asammdf")
     t = np.arange(0, 5, 0.01)
