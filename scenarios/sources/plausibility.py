@@ -708,7 +708,7 @@ class _RatioBlocks:
         self.fs = fs
         self.n = max(1, int(round(fs)))
         self.part: dict[str, list] = {}
-        self.blocks: list[tuple[float, float, float, float]] = []  # (t_start, mean v, mean a_x, mean g sin)
+        self.blocks = np.empty((0, 4))  # the last blocks not yet used: (t_start, mean v, mean a_x, mean g sin)
         self.S = np.zeros(5)  # sums dd, ds, ss, da, sa
         self.count = 0
         self.decided = False
@@ -731,33 +731,39 @@ class _RatioBlocks:
             tb = cat["t"][:m].reshape(nb, self.n)
             span_ok = np.abs((tb[:, -1] - tb[:, 0]) - (self.n - 1) / self.fs) < 0.5 / self.fs
             means = [cat[k][:m].reshape(nb, self.n).mean(axis=1) for k in ("v", "a", "g")]
-            for k in range(nb):
-                self.blocks.append((float(tb[k, 0]) if span_ok[k] else math.nan,
-                                    float(means[0][k]), float(means[1][k]), float(means[2][k])))
+            new = np.column_stack([np.where(span_ok, tb[:, 0], math.nan)] + means)
+            self.blocks = np.concatenate((self.blocks, new))
         self.part = {k: [v[m:]] for k, v in cat.items()}
         self._use()
 
     def _use(self) -> None:
+        """Use every three consecutive blocks (the middle one's acceleration, the outer
+        ones' speeds) that pass the selection, in order, up to :attr:`MAX_BLOCKS`; the
+        sums are accumulated one block after the other (a cumulative sum), as a loop would."""
         b = self.blocks
-        while len(b) >= 3 and self.count < self.MAX_BLOCKS:
-            (t0, v0, _, _), (t1, v1, a1, g1), (t2, v2, _, _) = b[0], b[1], b[2]
-            b.pop(0)
-            if not all(math.isfinite(x) for x in (t0, t1, t2, v0, v1, v2, a1, g1)):
-                continue
-            if abs(t2 - t0 - 2 * self.n / self.fs) > 1 / self.fs or abs(v1) <= 3.0:
-                continue
-            dv = (v2 - v0) / (t2 - t0)
-            if abs(dv) <= 0.3 and abs(a1 - g1) <= 0.5:
-                continue
-            self.S += (dv * dv, dv * g1, g1 * g1, dv * a1, g1 * a1)
-            self.count += 1
-            if len(self.vs) < 30:
-                self.vs.append(v1)
-            if self.count == 30:
-                self.decided = True
-                self._judge()
-        if len(b) > 2:
-            del b[:-2]
+        if b.shape[0] >= 3 and self.count < self.MAX_BLOCKS:
+            (t0, v0), (t1, v1, a1, g1), (t2, v2) = b[:-2, :2].T, b[1:-1].T, b[2:, :2].T
+            with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+                ok = np.isfinite(b[:-2, :2]).all(axis=1) & np.isfinite(b[1:-1]).all(axis=1) & np.isfinite(b[2:, :2]).all(
+                    axis=1)
+                ok &= ~(np.abs(t2 - t0 - 2 * self.n / self.fs) > 1 / self.fs) & ~(np.abs(v1) <= 3.0)
+                dv = (v2 - v0) / (t2 - t0)
+                ok &= ~((np.abs(dv) <= 0.3) & (np.abs(a1 - g1) <= 0.5))
+            use = np.flatnonzero(ok)[: self.MAX_BLOCKS - self.count]
+            if use.size:
+                d, g, a = dv[use], g1[use], a1[use]
+                rows = np.column_stack((d * d, d * g, g * g, d * a, g * a))
+                sums = np.cumsum(np.vstack((self.S, rows)), axis=0)[1:]
+                take = 30 - len(self.vs)
+                if take > 0:
+                    self.vs.extend(float(v) for v in v1[use[:take]])
+                c0 = self.count
+                if c0 < 30 <= c0 + use.size:  # the unit decision on the first 30 blocks used
+                    self.S, self.count, self.decided = sums[30 - c0 - 1].copy(), 30, True
+                    self._judge()
+                self.S, self.count = sums[-1].copy(), c0 + int(use.size)
+        if b.shape[0] > 2:
+            self.blocks = b[-2:]
 
     def _ratio(self) -> float:
         dd, ds, ss, da, sa = self.S
