@@ -1,9 +1,19 @@
-"""Reading a CSV log chunk by chunk: how many times faster than real time.
+"""Reading logs: how many times faster than real time, and the memory of the 10 h MF4.
+
+Rows: a 1 h CSV read chunk by chunk (``iter_log``); and the whole reading layer --
+parse, units, resampling onto the time base, plausibility (``iter_log`` +
+``PlausibilityChecker``, what ``analyze_log`` runs before the estimators) -- over the
+10 h log of ``bench_analyze`` (the default ride repeated, 100 Hz, seven channels) as
+CSV and as MF4, each in a fresh process (imports excluded from the time), with the peak
+RSS of that process.
 
 ``run()`` is called by the project's benchmark runner; importing this module does nothing.
 """
 from __future__ import annotations
 
+import json
+import subprocess
+import sys
 import tempfile
 import time
 import tracemalloc
@@ -11,10 +21,54 @@ from pathlib import Path
 
 import numpy as np
 
+from benchmarks.goals import Goal
 from roadclass.scenarios.sources import iter_log, write_csv
 
 DURATION_S = 3600.0  # [s] one hour of riding
 FS = 100.0  # [Hz] logged and read at the estimators' rate
+HOURS_LONG = 10.0  # [h] the long log of the reading-layer rows
+#: The reading layer's share of the issue's budget: 1e4 x real time for the whole analysis
+#: is 0.36 s per hour of log; the reading layer is given 0.1 s of it.
+READING_S_PER_HOUR = 0.1
+RSS_BUDGET_MB = 300.0
+_ROOT = Path(__file__).resolve().parents[1]
+
+GOALS = {
+    "csv_1h": Goal(measures="1 h of log / wall time of iter_log over the 1 h CSV (60 s chunks), best of 3",
+                   bound=1e4, why="issue 11: 1e4 x real time for a log (the reader alone must be faster)"),
+    "reading_10h": Goal(
+        measures="10 h of log / wall time of iter_log + PlausibilityChecker over it (fresh process, imports "
+                 "excluded), best of 2",
+        bound=3600.0 / READING_S_PER_HOUR,
+        why="issue 11: the whole analysis >= 1e4 x real time (0.36 s per hour of log); the reading layer's "
+            f"share is {READING_S_PER_HOUR:g} s per hour, the estimators take the rest"),
+    "mf4_rss": Goal(measures="peak RSS of the process reading the 10 h MF4 (reading layer, imports included) "
+                             "/ 300 MB", bound=1.0, higher_is_better=False,
+                    why="issue 11: MF4 in <= 300 MB peak RSS"),
+}
+
+_CHILD = r"""
+import json, resource, sys, time
+from roadclass.scenarios.sources import PlausibilityChecker, iter_log
+import roadclass.scenarios.sources.mf4 as mf4
+if sys.argv[1].endswith(".mf4"):
+    mf4.import_asammdf()
+t0 = time.perf_counter()
+n = 0
+with iter_log(sys.argv[1], chunk_s=60.0, fs=100.0) as reader:
+    checker = PlausibilityChecker(100.0, info=reader.info)
+    for chunk in reader:
+        n += checker.check(chunk)["time"].size
+    n += len(checker.finish().get("time", ()))
+wall = time.perf_counter() - t0
+# the peak RSS of this process's own memory: VmHWM (ru_maxrss would start from the RSS of the
+# forked parent, the benchmark runner, which holds the logs it wrote)
+try:
+    hwm = next(int(l.split()[1]) for l in open("/proc/self/status") if l.startswith("VmHWM:"))
+except (OSError, StopIteration):
+    hwm = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+print(json.dumps({"wall_s": wall, "n": n, "maxrss_mb": hwm / 1024}))
+"""
 
 
 def _write_log(path: Path) -> int:
@@ -43,7 +97,7 @@ def _read(path: Path) -> int:
     return n
 
 
-def run() -> dict:
+def _read_1h() -> dict:
     """Time ``iter_log`` over a 1 h log (360 000 rows x 7 columns, units converted).
 
     The ratio is real time over read time (3600 s / seconds to read), best of three
@@ -67,7 +121,7 @@ def run() -> dict:
     return {
         "name": "CSV read 1 h log (chunked)",
         "ratio": DURATION_S / best,
-        "goal": 10000,
+        "goal": "csv_1h",
         "fast_s": best,
         "reference_s": DURATION_S,
         "note": (
@@ -76,6 +130,53 @@ def run() -> dict:
             f"(the file alone would take {rows * 7 * 8 / 1e6:.0f} MB as float64)"
         ),
     }
+
+
+def _reading_layer(path: Path, repeat: int = 2) -> dict:
+    """The reading layer over ``path`` in fresh processes: best wall time, peak RSS."""
+    runs = []
+    for _ in range(repeat):
+        r = subprocess.run([sys.executable, "-c", _CHILD, str(path)], capture_output=True, text=True, cwd=str(_ROOT))
+        if r.returncode:
+            raise RuntimeError(f"reading {path} failed: {r.stderr.strip().splitlines()[-1:]}")
+        runs.append(json.loads(r.stdout.strip().splitlines()[-1]))
+    return {"wall_s": min(x["wall_s"] for x in runs), "n": runs[0]["n"], "maxrss_mb": max(x["maxrss_mb"] for x in runs)}
+
+
+def _read_10h() -> list[dict]:
+    from benchmarks.bench_analyze import _base_log, make_long_csv, make_long_mf4
+
+    rows = []
+    real = HOURS_LONG * 3600.0
+    with tempfile.TemporaryDirectory() as tmp:
+        sig = _base_log()
+        for fmt, maker in (("CSV", make_long_csv), ("MF4", make_long_mf4)):
+            log = Path(tmp) / f"ride_10h.{fmt.lower()}"
+            n = maker(log, HOURS_LONG, sig)
+            size_mb = log.stat().st_size / 1e6
+            m = _reading_layer(log)
+            log.unlink()
+            assert m["n"] == n, (m["n"], n)
+            rows.append({
+                "name": f"reading layer, 10 h {fmt} log: real time / wall time",
+                "ratio": real / m["wall_s"], "goal": "reading_10h", "fast_s": m["wall_s"], "reference_s": real,
+                "note": (f"{n} samples x 7 channels, {size_mb:.0f} MB; parse + units + time base + plausibility "
+                         f"{m['wall_s']:.2f} s = {m['wall_s'] / HOURS_LONG:.3f} s per hour of log; "
+                         f"peak RSS {m['maxrss_mb']:.0f} MB"),
+            })
+            if fmt == "MF4":
+                rows.append({
+                    "name": "reading layer, 10 h MF4 log: peak RSS / 300 MB",
+                    "ratio": m["maxrss_mb"] / RSS_BUDGET_MB, "goal": "mf4_rss", "fast_s": m["maxrss_mb"],
+                    "reference_s": RSS_BUDGET_MB,
+                    "note": f"peak RSS {m['maxrss_mb']:.0f} MB of the reading process (numpy, scipy, asammdf "
+                            "imported); fast_s / reference_s hold MB here",
+                })
+    return rows
+
+
+def run() -> list[dict]:
+    return [_read_1h()] + _read_10h()
 
 
 if __name__ == "__main__":
