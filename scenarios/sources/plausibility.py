@@ -221,18 +221,19 @@ def _glitches(pad: np.ndarray, x: np.ndarray, fin: np.ndarray, thr: float) -> np
     """
     n = x.size
     with np.errstate(invalid="ignore", over="ignore"):
-        nan = np.isnan(pad)
-        vals = pad[~nan]
-        if vals.size and not (np.abs(vals).max() < 1e300):  # an inf, or a value near overflow
+        if np.fmax.reduce(np.abs(pad)) >= 1e300:  # an inf, or a value near overflow (fmax skips NaN)
             rows = np.arange(n)
         else:
-            near = np.abs(np.diff(pad)) <= thr  # |pad[i+1] - pad[i]|; False next to a NaN
+            d = np.diff(pad)  # pad[i+1] - pad[i]
+            near = np.abs(d, out=d) <= thr  # False next to a NaN
             # x[i] = pad[i + 2]: its left neighbour's difference is near[i + 1], its right one near[i + 2]
-            rows = np.flatnonzero(fin & ~(near[1:n + 1] & near[2:n + 2]))
+            cand = np.logical_and(near[1:n + 1], near[2:n + 2])
+            np.logical_not(cand, out=cand)
+            rows = np.flatnonzero(np.logical_and(cand, fin, out=cand))
         glitch = np.zeros(n, bool)
         if not rows.size:
             return glitch
-        w = np.lib.stride_tricks.sliding_window_view(pad, 5)[-n:][rows]
+        w = pad[rows[:, None] + np.arange(5)]  # the windows pad[i:i + 5] around x[i] = pad[i + 2]
         # the median of the finite samples of each window (NaN count differs per row)
         srt = np.sort(w, axis=1)  # NaN last
         cnt = np.isfinite(w).sum(axis=1)
@@ -441,7 +442,7 @@ class PlausibilityChecker:
     def _process(self, buf: dict[str, np.ndarray], final: bool) -> dict[str, np.ndarray]:
         n = buf["time"].size
         moving = self._moving(buf)
-        raw = {k: buf[k].copy() for k in buf if k in LIMITS}
+        raw = {k: buf[k] for k in buf if k in LIMITS}  # float copies already (check); only read
         plan = {}
         e = n if final else max(0, n - 4)
         for name in raw:
@@ -547,8 +548,8 @@ class PlausibilityChecker:
             rep = fin & (x == prev)
             if moving is not None:
                 rep &= moving
-            starts, ends = _runs(rep)
-            for a, b in zip(starts, ends):
+            rep_starts, rep_ends = _runs(rep)
+            for a, b in zip(rep_starts, rep_ends):
                 total = b - a + (run_len if a == 0 and run_len else 1)  # the first of the plateau too
                 if total >= self.stuck_n:
                     stuck[max(a - 1, 0):b] = True
@@ -561,14 +562,9 @@ class PlausibilityChecker:
             for a, b in zip(starts, ends):
                 if b > safe and b - a <= self.repair_n and not (a == 0 and self._long_bad.get(name, False)):
                     safe = min(safe, a)  # may still be repaired: wait for its end
-            if lim.stuck:
-                prev = np.concatenate(([run_val], x[:-1]))
-                rep = fin & (x == prev)
-                if moving is not None:
-                    rep &= moving
+            if lim.stuck:  # the repeated runs found above (rep, rep_starts)
                 if rep[-1]:
-                    starts, ends = _runs(rep)
-                    a = starts[-1]
+                    a = rep_starts[-1]
                     total = n - a + (run_len if a == 0 and run_len else 1)
                     if total < self.stuck_n:
                         safe = min(safe, max(a - 1, 0))
@@ -590,10 +586,12 @@ class PlausibilityChecker:
 
     def _stats(self, name: str, x: np.ndarray, y: np.ndarray, moving) -> None:
         """Statistics: the raw samples ``x`` for the unit checks, the checked ``y`` for the rest."""
-        fin = np.isfinite(x)
+        fy = np.isfinite(y)
+        nv = int(np.count_nonzero(fy))
         self._n_seen[name] = self._n_seen.get(name, 0) + x.size
-        self._n_valid[name] = self._n_valid.get(name, 0) + int(np.count_nonzero(np.isfinite(y)))
+        self._n_valid[name] = self._n_valid.get(name, 0) + nv
         if name not in self._primed:
+            fin = np.isfinite(x)
             sel = fin if (moving is None or name == "speed") else fin & moving
             if name == "speed":
                 with np.errstate(invalid="ignore"):
@@ -602,7 +600,7 @@ class PlausibilityChecker:
             have = sum(a.size for a in lst)
             if have < self.prime_n:
                 lst.append(x[sel][: self.prime_n - have].copy())
-        xv = y[np.isfinite(y)]
+        xv = y if nv == y.size else y[fy]
         if xv.size:
             e = self._ext.setdefault(name, [-math.inf, 0, math.inf, 0, 0])
             mx, mn = float(xv.max()), float(xv.min())
@@ -610,11 +608,13 @@ class PlausibilityChecker:
                 e[0], e[1] = mx, 0
             if mn < e[2]:
                 e[2], e[3] = mn, 0
-            e[1] += int(np.count_nonzero(xv == e[0]))
-            e[3] += int(np.count_nonzero(xv == e[2]))
+            if mx == e[0]:  # (below the maximum so far, no sample is at it)
+                e[1] += int(np.count_nonzero(xv == e[0]))
+            if mn == e[2]:
+                e[3] += int(np.count_nonzero(xv == e[2]))
             e[4] += xv.size
             if name == "roll":
-                self._roll_max = max(self._roll_max, float(np.abs(xv).max()))
+                self._roll_max = max(self._roll_max, abs(mx), abs(mn))  # the largest |y|
 
     def _decide_units(self, name: str) -> None:
         """The unit checks of one channel on its first ``prime_s`` of riding (once)."""
