@@ -25,7 +25,10 @@ reader (empty cells replaced by a sentinel number first), and only a block that 
 refuses is parsed row by row, which is also where the error messages with line and
 column come from.  Both parsers round the same text to the same float64 (correctly
 rounded decimal conversion); the tests run on both paths.  Line numbers count every
-line of the file (comments included).
+line of the file (comments included).  pyarrow costs memory: its library and buffers
+add about 80 MB to the peak RSS of an analysis (10 h log at 100 Hz: 235 MB instead of
+140 MB with 2 MiB blocks; larger blocks are faster and take more); its buffers come from
+the system allocator, which gives them back, not from pyarrow's pool, which keeps them.
 
 Bounded resources: a header line longer than
 :data:`~roadclass.scenarios.sources.options.MAX_HEADER_CHARS`, a data line longer than
@@ -54,12 +57,12 @@ from roadclass.scenarios.sources.units import columns_in_units, resolve_unit, un
 __all__ = ["FORMAT", "BLOCK_CHARS", "FAST_READER", "CsvSource", "open_csv", "sniff_csv", "write_csv"]
 
 #: Rows of a CSV log are read in blocks of about this many characters.
-BLOCK_CHARS = 1 << 22
+BLOCK_CHARS = 1 << 21
 #: Whether blocks are parsed with pyarrow's CSV reader when pyarrow is installed
 #: (False: always the numpy path; the tests run both).
 FAST_READER = True
 #: pyarrow parses a block in pieces of this many bytes, on its thread pool.
-_ARROW_PIECE = 1 << 20
+_ARROW_PIECE = 1 << 19
 #: Empty CSV cells are replaced by this number before parsing and mean "no sample".
 _SENTINEL_TEXT = "-1.7976931348623157e308"
 _SENTINEL = -np.finfo(float).max
@@ -267,7 +270,8 @@ class CsvSource:
                 parse_options=pacsv.ParseOptions(delimiter=self.delim, quote_char='"', newlines_in_values=False,
                                                  ignore_empty_lines=True),
                 convert_options=pacsv.ConvertOptions(column_types={n: pa.float64() for n in names},
-                                                     null_values=[""], quoted_strings_can_be_null=True))
+                                                     null_values=[""], quoted_strings_can_be_null=True),
+                memory_pool=pa.system_memory_pool())  # malloc: freed blocks go back (jemalloc keeps them)
         except (pa.ArrowInvalid, pa.ArrowNotImplementedError, pa.ArrowTypeError):
             return None
         if self.trailing:
