@@ -17,18 +17,19 @@ listed as a ``unit_assumed`` problem.
 Reading
 -------
 The file is read in blocks of about :data:`BLOCK_CHARS` characters.  With pyarrow
-installed (the ``fleet`` extra) and :data:`FAST_READER` true, pyarrow's multi-threaded
-CSV reader parses a block (every column as float64, an empty cell as "no sample");
-a block it refuses, or that holds a ``#`` (comments) or a ``(`` (pyarrow takes
-``nan(...)`` for NaN, the numpy path refuses it), goes to the numpy path: numpy's C
-reader (empty cells replaced by a sentinel number first), and only a block that one
-refuses is parsed row by row, which is also where the error messages with line and
-column come from.  Both parsers round the same text to the same float64 (correctly
-rounded decimal conversion); the tests run on both paths.  Line numbers count every
-line of the file (comments included).  pyarrow costs memory: its library and buffers
-add about 80 MB to the peak RSS of an analysis (10 h log at 100 Hz: 235 MB instead of
-140 MB with 2 MiB blocks; larger blocks are faster and take more); its buffers come from
-the system allocator, which gives them back, not from pyarrow's pool, which keeps them.
+installed (the ``fleet`` extra), :data:`FAST_READER` true and a file of at least
+:data:`FAST_READER_MIN_BYTES`, pyarrow's multi-threaded CSV reader parses a block (every
+column as float64, an empty cell as "no sample"); a block it refuses, or that holds a
+``#`` (comments) or a ``(`` (pyarrow takes ``nan(...)`` for NaN, the numpy path refuses
+it), goes to the numpy path: numpy's C reader (empty cells replaced by a sentinel number
+first), and only a block that one refuses is parsed row by row, which is also where the
+error messages with line and column come from.  Both parsers round the same text to the
+same float64 (correctly rounded decimal conversion); the tests run on both paths.  Line
+numbers count every line of the file (comments included). pyarrow costs memory: its
+library and buffers add about 80 MB to the peak RSS of an analysis (10 h log at 100 Hz:
+235 MB instead of 140 MB with 2 MiB blocks; larger blocks are faster and take more); its
+buffers come from the system allocator, which gives them back, not from pyarrow's pool,
+which keeps them.
 
 Bounded resources: a header line longer than
 :data:`~roadclass.scenarios.sources.options.MAX_HEADER_CHARS`, a data line longer than
@@ -54,13 +55,16 @@ from roadclass.scenarios.sources.options import MAX_HEADER_CHARS, MAX_LINE_CHARS
 from roadclass.scenarios.sources.resample import channel_streams, time_too_large
 from roadclass.scenarios.sources.units import columns_in_units, resolve_unit, unit_assumed
 
-__all__ = ["FORMAT", "BLOCK_CHARS", "FAST_READER", "CsvSource", "open_csv", "sniff_csv", "write_csv"]
+__all__ = ["FORMAT", "BLOCK_CHARS", "FAST_READER", "FAST_READER_MIN_BYTES", "CsvSource", "open_csv", "sniff_csv", "write_csv"]
 
 #: Rows of a CSV log are read in blocks of about this many characters.
 BLOCK_CHARS = 1 << 21
 #: Whether blocks are parsed with pyarrow's CSV reader when pyarrow is installed
 #: (False: always the numpy path; the tests run both).
 FAST_READER = True
+#: Files smaller than this are parsed on the numpy path even with pyarrow: importing
+#: pyarrow (about 0.15 s) costs more than it saves on them (about 9 ms per MB).
+FAST_READER_MIN_BYTES = 16 << 20
 #: pyarrow parses a block in pieces of this many bytes, on its thread pool.
 _ARROW_PIECE = 1 << 19
 #: Empty CSV cells are replaced by this number before parsing and mean "no sample".
@@ -202,7 +206,7 @@ class CsvSource:
         self.cols = [s.index for s in specs]
         self.last_time = -math.inf
         self.n_rows = 0
-        self._pa = _arrow()
+        self._pa = _arrow() if self.path.stat().st_size >= FAST_READER_MIN_BYTES else None
 
     @property
     def exhausted(self) -> bool:

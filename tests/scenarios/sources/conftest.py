@@ -13,6 +13,7 @@ def csv_parser(request, monkeypatch):
     if request.param == "pyarrow":
         pytest.importorskip("pyarrow")
         monkeypatch.setattr(csv_format, "FAST_READER", True)
+        monkeypatch.setattr(csv_format, "FAST_READER_MIN_BYTES", 0)  # the test files are small
     else:
         monkeypatch.setattr(csv_format, "FAST_READER", False)
     return request.param

@@ -178,3 +178,14 @@ def test_cells_no_parser_takes(tmp_path, cell):
         return
     with pytest.raises(ValueError, match=r"line 3, column 'speed': .* is not a number"):
         read_log(p)
+
+
+def test_small_files_skip_pyarrow(tmp_path, monkeypatch, csv_parser):
+    """Below FAST_READER_MIN_BYTES the numpy path reads (importing pyarrow would cost more)."""
+    calls = []
+    real = csv_format._loadtxt
+    monkeypatch.setattr(csv_format, "_loadtxt", lambda *a: calls.append(1) or real(*a))
+    p = csv_file(tmp_path, "time,speed\n0,1\n0.01,2\n")
+    monkeypatch.setattr(csv_format, "FAST_READER_MIN_BYTES", p.stat().st_size + 1)
+    np.testing.assert_array_equal(read_log(p)["speed"], [1.0, 2.0])
+    assert calls
