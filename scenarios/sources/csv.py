@@ -55,7 +55,8 @@ from roadclass.scenarios.sources.options import MAX_HEADER_CHARS, MAX_LINE_CHARS
 from roadclass.scenarios.sources.resample import channel_streams, time_too_large
 from roadclass.scenarios.sources.units import columns_in_units, resolve_unit, unit_assumed
 
-__all__ = ["FORMAT", "BLOCK_CHARS", "FAST_READER", "FAST_READER_MIN_BYTES", "CsvSource", "open_csv", "sniff_csv", "write_csv"]
+__all__ = ["FORMAT", "BLOCK_CHARS", "FAST_READER", "FAST_READER_MIN_BYTES", "CsvSource", "open_csv", "sniff_csv",
+           "write_csv"]
 
 #: Rows of a CSV log are read in blocks of about this many characters.
 BLOCK_CHARS = 1 << 21

@@ -328,7 +328,8 @@ class Mf4Source:
         for g, members in by_group.items():
             cg = mdf.groups[g].channel_group
             record = int(cg.samples_byte_nr) + int(getattr(cg, "invalidation_bytes_nr", 0) or 0)
-            grp = _Group(g, [c for c, _ in members], [r for _, r in members], max(1024, _RECORD_BYTES // max(record, 1)))
+            grp = _Group(g, [c for c, _ in members], [r for _, r in members],
+                         max(1024, _RECORD_BYTES // max(record, 1)), int(cg.cycles_nr))
             first = self._select(grp)
             keep = []
             for c, ref, sig in zip(grp.chans, grp.refs, first):
@@ -405,7 +406,7 @@ class Mf4Source:
                 c.known_t = max(c.known_t, float(t[-1]))
             n = max(n, t.size)
         grp.offset += n
-        if n < grp.block:  # the group's last records
+        if n == 0 or (n < grp.block and grp.offset >= grp.cycles):  # the group's last records
             for c in grp.chans:
                 c.done, c.known_t = True, math.inf
             if self.exhausted:
@@ -414,12 +415,15 @@ class Mf4Source:
 
 class _Group:
     """One channel group while it is read: its channels, their (name, group, index), the
-    next record, the records per read and the signals already read but not yet handed on."""
+    next record, the records per read, the records the file says it has (a short read
+    before those is read on, not taken for the end) and the signals already read but
+    not yet handed on."""
 
-    __slots__ = ("g", "chans", "refs", "offset", "block", "pending")
+    __slots__ = ("g", "chans", "refs", "offset", "block", "cycles", "pending")
 
-    def __init__(self, g: int, chans: list, refs: list, block: int):
-        self.g, self.chans, self.refs, self.offset, self.block, self.pending = g, chans, refs, 0, block, None
+    def __init__(self, g: int, chans: list, refs: list, block: int, cycles: int):
+        self.g, self.chans, self.refs, self.offset, self.block = g, chans, refs, 0, block
+        self.cycles, self.pending = cycles, None
 
 
 def write_mf4(path, signals: Mapping[str, np.ndarray], units: Mapping[str, str] | None = None) -> Path:

@@ -744,8 +744,8 @@ class _RatioBlocks:
         if b.shape[0] >= 3 and self.count < self.MAX_BLOCKS:
             (t0, v0), (t1, v1, a1, g1), (t2, v2) = b[:-2, :2].T, b[1:-1].T, b[2:, :2].T
             with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-                ok = np.isfinite(b[:-2, :2]).all(axis=1) & np.isfinite(b[1:-1]).all(axis=1) & np.isfinite(b[2:, :2]).all(
-                    axis=1)
+                ok = (np.isfinite(b[:-2, :2]).all(axis=1) & np.isfinite(b[1:-1]).all(axis=1)
+                      & np.isfinite(b[2:, :2]).all(axis=1))
                 ok &= ~(np.abs(t2 - t0 - 2 * self.n / self.fs) > 1 / self.fs) & ~(np.abs(v1) <= 3.0)
                 dv = (v2 - v0) / (t2 - t0)
                 ok &= ~((np.abs(dv) <= 0.3) & (np.abs(a1 - g1) <= 0.5))
