@@ -395,15 +395,18 @@ class CsvSource:
             raise ValueError(
                 f"{self.path}: line {line_of(r)}: time goes backwards "
                 f"from {before:.9g} s to {t[r]:.9g} s")
+        # finite, within MAX_TIME_S, not backwards (above); strictly increasing and after the
+        # previous block (so after every channel's last sample): then the channels need not check
+        strict = bool(t[0] > self.last_time and (t.size == 1 or (t[1:] > t[:-1]).all()))
         self.last_time = float(t[-1])
         self.n_rows += t.size
         for c, col in zip(self.channels, self.cols):
             x = cols[col]
             present = x != _SENTINEL
             if present.all():
-                c.add(t, x * c.scale if c.scale != 1.0 else x)
+                c.add(t, x * c.scale if c.scale != 1.0 else x, checked=strict)
             else:
-                c.add(t[present], x[present] * c.scale)
+                c.add(t[present], x[present] * c.scale, checked=strict)
             c.known_t = self.last_time
 
 

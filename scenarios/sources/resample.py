@@ -195,8 +195,13 @@ class ChannelStream:
         self._prev_nan = False
 
     # -- input
-    def add(self, t: np.ndarray, x: np.ndarray) -> None:
+    def add(self, t: np.ndarray, x: np.ndarray, checked: bool = False) -> None:
         """Take samples: times ``t`` [s] (not decreasing) and SI values ``x`` (NaN: invalid).
+
+        ``checked``: the caller has made sure that the times are finite, within
+        :data:`MAX_TIME_S`, strictly increasing and after the channel's last sample (a
+        CSV block checks its time column once for all its channels); the checks below
+        would find nothing then.
 
         Raises
         ------
@@ -205,27 +210,8 @@ class ChannelStream:
         """
         if t.size == 0:
             return
-        prev = -math.inf if self.last_t is None else self.last_t
-        if not np.all(np.isfinite(t)):
-            raise ValueError(f"{self.where}: channel {self.raw_name!r}: time stamp "
-                             f"{t[~np.isfinite(t)][0]!s} after t = {prev:.9g} s")
-        big = np.abs(t) > MAX_TIME_S
-        if big.any():
-            raise ValueError(time_too_large(f"{self.where}: channel {self.raw_name!r}", float(t[big][0]), prev))
-        back = np.flatnonzero(np.diff(t) < 0)
-        if t[0] < prev or back.size:
-            i = 0 if t[0] < prev else back[0] + 1
-            before = prev if i == 0 else t[i - 1]
-            raise ValueError(f"{self.where}: channel {self.raw_name!r}: time goes backwards "
-                             f"from {before:.9g} s to {t[i]:.9g} s")
-        keep = np.empty(t.size, bool)
-        keep[0] = t[0] > prev
-        np.greater(t[1:], t[:-1], out=keep[1:])
-        if not keep.all():
-            self.n_dup += int(t.size - keep.sum())
-            if self.first_dup_t is None:
-                self.first_dup_t = float(t[~keep][0])
-            t, x = t[keep], x[keep]
+        if not checked:
+            t, x = self._checked(t, x)
             if t.size == 0:
                 return
         if self.first_t is None:
@@ -249,6 +235,31 @@ class ChannelStream:
             self._check_angle(t, x)
         self.tv = np.concatenate((self.tv, t)) if self.tv.size else t.astype(float, copy=True)
         self.xv = np.concatenate((self.xv, x)) if self.xv.size else x.astype(float, copy=True)
+
+    def _checked(self, t: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The samples of :meth:`add` with the time checked and repeated time stamps dropped."""
+        prev = -math.inf if self.last_t is None else self.last_t
+        if not np.all(np.isfinite(t)):
+            raise ValueError(f"{self.where}: channel {self.raw_name!r}: time stamp "
+                             f"{t[~np.isfinite(t)][0]!s} after t = {prev:.9g} s")
+        big = np.abs(t) > MAX_TIME_S
+        if big.any():
+            raise ValueError(time_too_large(f"{self.where}: channel {self.raw_name!r}", float(t[big][0]), prev))
+        back = np.flatnonzero(np.diff(t) < 0)
+        if t[0] < prev or back.size:
+            i = 0 if t[0] < prev else back[0] + 1
+            before = prev if i == 0 else t[i - 1]
+            raise ValueError(f"{self.where}: channel {self.raw_name!r}: time goes backwards "
+                             f"from {before:.9g} s to {t[i]:.9g} s")
+        keep = np.empty(t.size, bool)
+        keep[0] = t[0] > prev
+        np.greater(t[1:], t[:-1], out=keep[1:])
+        if not keep.all():
+            self.n_dup += int(t.size - keep.sum())
+            if self.first_dup_t is None:
+                self.first_dup_t = float(t[~keep][0])
+            t, x = t[keep], x[keep]
+        return t, x
 
     def fix_rate(self) -> None:
         """Estimate the native rate from the samples so far (once)."""
