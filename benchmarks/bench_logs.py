@@ -51,8 +51,10 @@ _CHILD = r"""
 import json, resource, sys, time
 from roadclass.scenarios.sources import PlausibilityChecker, iter_log
 import roadclass.scenarios.sources.mf4 as mf4
+from roadclass.scenarios.sources.resample import antialias_kernel
 if sys.argv[1].endswith(".mf4"):
     mf4.import_asammdf()
+antialias_kernel(100.0)  # imports scipy.signal (as the estimators do): imports are not timed
 t0 = time.perf_counter()
 n = 0
 with iter_log(sys.argv[1], chunk_s=60.0, fs=100.0) as reader:
