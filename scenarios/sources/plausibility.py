@@ -206,6 +206,45 @@ def _runs(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.flatnonzero(d == 1), np.flatnonzero(d == -1)
 
 
+def _glitches(pad: np.ndarray, x: np.ndarray, fin: np.ndarray, thr: float) -> np.ndarray:
+    """Which samples of ``x`` lie further than ``thr`` from the median of the finite
+    samples of the five around them (``pad``: ``x`` with two samples of context, or NaN,
+    on each side; at least three finite ones needed).
+
+    The median is sorted out only where a sample can be a glitch: one further than
+    ``thr`` from the median has, among its (at least two) finite neighbours, at most
+    one within ``thr`` (the median lies between two order statistics that are both
+    further), so a sample whose two next neighbours are finite and within ``thr`` is
+    none.  That holds for the floating-point differences too (rounding is monotonic;
+    the midpoint of two floats lies between them), as long as no value is infinite
+    or near overflow: then every sample is sorted out, as before.
+    """
+    n = x.size
+    with np.errstate(invalid="ignore", over="ignore"):
+        if np.fmax.reduce(np.abs(pad)) >= 1e300:  # an inf, or a value near overflow (fmax skips NaN)
+            rows = np.arange(n)
+        else:
+            d = np.diff(pad)  # pad[i+1] - pad[i]
+            near = np.abs(d, out=d) <= thr  # False next to a NaN
+            # x[i] = pad[i + 2]: its left neighbour's difference is near[i + 1], its right one near[i + 2]
+            cand = np.logical_and(near[1:n + 1], near[2:n + 2])
+            np.logical_not(cand, out=cand)
+            rows = np.flatnonzero(np.logical_and(cand, fin, out=cand))
+        glitch = np.zeros(n, bool)
+        if not rows.size:
+            return glitch
+        w = pad[rows[:, None] + np.arange(5)]  # the windows pad[i:i + 5] around x[i] = pad[i + 2]
+        # the median of the finite samples of each window (NaN count differs per row)
+        srt = np.sort(w, axis=1)  # NaN last
+        cnt = np.isfinite(w).sum(axis=1)
+        lo_i = np.clip((cnt - 1) // 2, 0, 4)
+        hi_i = np.clip(cnt // 2, 0, 4)
+        k = np.arange(rows.size)
+        med = 0.5 * (srt[k, lo_i] + srt[k, hi_i])
+        glitch[rows] = fin[rows] & (cnt >= 3) & (np.abs(x[rows] - med) > thr)
+    return glitch
+
+
 class _Count:
     """Samples of one kind found in one channel: count and first time."""
 
@@ -403,7 +442,7 @@ class PlausibilityChecker:
     def _process(self, buf: dict[str, np.ndarray], final: bool) -> dict[str, np.ndarray]:
         n = buf["time"].size
         moving = self._moving(buf)
-        raw = {k: buf[k].copy() for k in buf if k in LIMITS}
+        raw = {k: buf[k] for k in buf if k in LIMITS}  # float copies already (check); only read
         plan = {}
         e = n if final else max(0, n - 4)
         for name in raw:
@@ -487,16 +526,7 @@ class PlausibilityChecker:
             pad = np.concatenate((xx, np.full(2, np.nan)))
             if ctx.size < 2:
                 pad = np.concatenate((np.full(2 - ctx.size, np.nan), pad))
-            w = np.lib.stride_tricks.sliding_window_view(pad, 5)[-n:]
-            with np.errstate(invalid="ignore"):
-                # the median of the finite samples of each window (NaN count differs per row)
-                srt = np.sort(w, axis=1)  # NaN last
-                cnt = np.isfinite(w).sum(axis=1)
-                lo_i = np.clip((cnt - 1) // 2, 0, 4)
-                hi_i = np.clip(cnt // 2, 0, 4)
-                rows = np.arange(n)
-                med = 0.5 * (srt[rows, lo_i] + srt[rows, hi_i])
-                glitch = fin & (cnt >= 3) & (np.abs(x - med) > thr)
+            glitch = _glitches(pad, x, fin, thr)
         kind = np.zeros(n, np.int8)
         kind[glitch] = 1
         kind[out_r] = 3
@@ -518,8 +548,8 @@ class PlausibilityChecker:
             rep = fin & (x == prev)
             if moving is not None:
                 rep &= moving
-            starts, ends = _runs(rep)
-            for a, b in zip(starts, ends):
+            rep_starts, rep_ends = _runs(rep)
+            for a, b in zip(rep_starts, rep_ends):
                 total = b - a + (run_len if a == 0 and run_len else 1)  # the first of the plateau too
                 if total >= self.stuck_n:
                     stuck[max(a - 1, 0):b] = True
@@ -532,14 +562,9 @@ class PlausibilityChecker:
             for a, b in zip(starts, ends):
                 if b > safe and b - a <= self.repair_n and not (a == 0 and self._long_bad.get(name, False)):
                     safe = min(safe, a)  # may still be repaired: wait for its end
-            if lim.stuck:
-                prev = np.concatenate(([run_val], x[:-1]))
-                rep = fin & (x == prev)
-                if moving is not None:
-                    rep &= moving
+            if lim.stuck:  # the repeated runs found above (rep, rep_starts)
                 if rep[-1]:
-                    starts, ends = _runs(rep)
-                    a = starts[-1]
+                    a = rep_starts[-1]
                     total = n - a + (run_len if a == 0 and run_len else 1)
                     if total < self.stuck_n:
                         safe = min(safe, max(a - 1, 0))
@@ -561,10 +586,12 @@ class PlausibilityChecker:
 
     def _stats(self, name: str, x: np.ndarray, y: np.ndarray, moving) -> None:
         """Statistics: the raw samples ``x`` for the unit checks, the checked ``y`` for the rest."""
-        fin = np.isfinite(x)
+        fy = np.isfinite(y)
+        nv = int(np.count_nonzero(fy))
         self._n_seen[name] = self._n_seen.get(name, 0) + x.size
-        self._n_valid[name] = self._n_valid.get(name, 0) + int(np.count_nonzero(np.isfinite(y)))
+        self._n_valid[name] = self._n_valid.get(name, 0) + nv
         if name not in self._primed:
+            fin = np.isfinite(x)
             sel = fin if (moving is None or name == "speed") else fin & moving
             if name == "speed":
                 with np.errstate(invalid="ignore"):
@@ -573,7 +600,7 @@ class PlausibilityChecker:
             have = sum(a.size for a in lst)
             if have < self.prime_n:
                 lst.append(x[sel][: self.prime_n - have].copy())
-        xv = y[np.isfinite(y)]
+        xv = y if nv == y.size else y[fy]
         if xv.size:
             e = self._ext.setdefault(name, [-math.inf, 0, math.inf, 0, 0])
             mx, mn = float(xv.max()), float(xv.min())
@@ -581,11 +608,13 @@ class PlausibilityChecker:
                 e[0], e[1] = mx, 0
             if mn < e[2]:
                 e[2], e[3] = mn, 0
-            e[1] += int(np.count_nonzero(xv == e[0]))
-            e[3] += int(np.count_nonzero(xv == e[2]))
+            if mx == e[0]:  # (below the maximum so far, no sample is at it)
+                e[1] += int(np.count_nonzero(xv == e[0]))
+            if mn == e[2]:
+                e[3] += int(np.count_nonzero(xv == e[2]))
             e[4] += xv.size
             if name == "roll":
-                self._roll_max = max(self._roll_max, float(np.abs(xv).max()))
+                self._roll_max = max(self._roll_max, abs(mx), abs(mn))  # the largest |y|
 
     def _decide_units(self, name: str) -> None:
         """The unit checks of one channel on its first ``prime_s`` of riding (once)."""
@@ -679,7 +708,7 @@ class _RatioBlocks:
         self.fs = fs
         self.n = max(1, int(round(fs)))
         self.part: dict[str, list] = {}
-        self.blocks: list[tuple[float, float, float, float]] = []  # (t_start, mean v, mean a_x, mean g sin)
+        self.blocks = np.empty((0, 4))  # the last blocks not yet used: (t_start, mean v, mean a_x, mean g sin)
         self.S = np.zeros(5)  # sums dd, ds, ss, da, sa
         self.count = 0
         self.decided = False
@@ -702,33 +731,39 @@ class _RatioBlocks:
             tb = cat["t"][:m].reshape(nb, self.n)
             span_ok = np.abs((tb[:, -1] - tb[:, 0]) - (self.n - 1) / self.fs) < 0.5 / self.fs
             means = [cat[k][:m].reshape(nb, self.n).mean(axis=1) for k in ("v", "a", "g")]
-            for k in range(nb):
-                self.blocks.append((float(tb[k, 0]) if span_ok[k] else math.nan,
-                                    float(means[0][k]), float(means[1][k]), float(means[2][k])))
+            new = np.column_stack([np.where(span_ok, tb[:, 0], math.nan)] + means)
+            self.blocks = np.concatenate((self.blocks, new))
         self.part = {k: [v[m:]] for k, v in cat.items()}
         self._use()
 
     def _use(self) -> None:
+        """Use every three consecutive blocks (the middle one's acceleration, the outer
+        ones' speeds) that pass the selection, in order, up to :attr:`MAX_BLOCKS`; the
+        sums are accumulated one block after the other (a cumulative sum), as a loop would."""
         b = self.blocks
-        while len(b) >= 3 and self.count < self.MAX_BLOCKS:
-            (t0, v0, _, _), (t1, v1, a1, g1), (t2, v2, _, _) = b[0], b[1], b[2]
-            b.pop(0)
-            if not all(math.isfinite(x) for x in (t0, t1, t2, v0, v1, v2, a1, g1)):
-                continue
-            if abs(t2 - t0 - 2 * self.n / self.fs) > 1 / self.fs or abs(v1) <= 3.0:
-                continue
-            dv = (v2 - v0) / (t2 - t0)
-            if abs(dv) <= 0.3 and abs(a1 - g1) <= 0.5:
-                continue
-            self.S += (dv * dv, dv * g1, g1 * g1, dv * a1, g1 * a1)
-            self.count += 1
-            if len(self.vs) < 30:
-                self.vs.append(v1)
-            if self.count == 30:
-                self.decided = True
-                self._judge()
-        if len(b) > 2:
-            del b[:-2]
+        if b.shape[0] >= 3 and self.count < self.MAX_BLOCKS:
+            (t0, v0), (t1, v1, a1, g1), (t2, v2) = b[:-2, :2].T, b[1:-1].T, b[2:, :2].T
+            with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+                ok = (np.isfinite(b[:-2, :2]).all(axis=1) & np.isfinite(b[1:-1]).all(axis=1)
+                      & np.isfinite(b[2:, :2]).all(axis=1))
+                ok &= ~(np.abs(t2 - t0 - 2 * self.n / self.fs) > 1 / self.fs) & ~(np.abs(v1) <= 3.0)
+                dv = (v2 - v0) / (t2 - t0)
+                ok &= ~((np.abs(dv) <= 0.3) & (np.abs(a1 - g1) <= 0.5))
+            use = np.flatnonzero(ok)[: self.MAX_BLOCKS - self.count]
+            if use.size:
+                d, g, a = dv[use], g1[use], a1[use]
+                rows = np.column_stack((d * d, d * g, g * g, d * a, g * a))
+                sums = np.cumsum(np.vstack((self.S, rows)), axis=0)[1:]
+                take = 30 - len(self.vs)
+                if take > 0:
+                    self.vs.extend(float(v) for v in v1[use[:take]])
+                c0 = self.count
+                if c0 < 30 <= c0 + use.size:  # the unit decision on the first 30 blocks used
+                    self.S, self.count, self.decided = sums[30 - c0 - 1].copy(), 30, True
+                    self._judge()
+                self.S, self.count = sums[-1].copy(), c0 + int(use.size)
+        if b.shape[0] > 2:
+            self.blocks = b[-2:]
 
     def _ratio(self) -> float:
         dd, ds, ss, da, sa = self.S

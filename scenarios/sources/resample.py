@@ -195,8 +195,13 @@ class ChannelStream:
         self._prev_nan = False
 
     # -- input
-    def add(self, t: np.ndarray, x: np.ndarray) -> None:
+    def add(self, t: np.ndarray, x: np.ndarray, checked: bool = False) -> None:
         """Take samples: times ``t`` [s] (not decreasing) and SI values ``x`` (NaN: invalid).
+
+        ``checked``: the caller has made sure that the times are finite, within
+        :data:`MAX_TIME_S`, strictly increasing and after the channel's last sample (a
+        CSV block checks its time column once for all its channels); the checks below
+        would find nothing then.
 
         Raises
         ------
@@ -205,27 +210,8 @@ class ChannelStream:
         """
         if t.size == 0:
             return
-        prev = -math.inf if self.last_t is None else self.last_t
-        if not np.all(np.isfinite(t)):
-            raise ValueError(f"{self.where}: channel {self.raw_name!r}: time stamp "
-                             f"{t[~np.isfinite(t)][0]!s} after t = {prev:.9g} s")
-        big = np.abs(t) > MAX_TIME_S
-        if big.any():
-            raise ValueError(time_too_large(f"{self.where}: channel {self.raw_name!r}", float(t[big][0]), prev))
-        back = np.flatnonzero(np.diff(t) < 0)
-        if t[0] < prev or back.size:
-            i = 0 if t[0] < prev else back[0] + 1
-            before = prev if i == 0 else t[i - 1]
-            raise ValueError(f"{self.where}: channel {self.raw_name!r}: time goes backwards "
-                             f"from {before:.9g} s to {t[i]:.9g} s")
-        keep = np.empty(t.size, bool)
-        keep[0] = t[0] > prev
-        np.greater(t[1:], t[:-1], out=keep[1:])
-        if not keep.all():
-            self.n_dup += int(t.size - keep.sum())
-            if self.first_dup_t is None:
-                self.first_dup_t = float(t[~keep][0])
-            t, x = t[keep], x[keep]
+        if not checked:
+            t, x = self._checked(t, x)
             if t.size == 0:
                 return
         if self.first_t is None:
@@ -249,6 +235,31 @@ class ChannelStream:
             self._check_angle(t, x)
         self.tv = np.concatenate((self.tv, t)) if self.tv.size else t.astype(float, copy=True)
         self.xv = np.concatenate((self.xv, x)) if self.xv.size else x.astype(float, copy=True)
+
+    def _checked(self, t: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The samples of :meth:`add` with the time checked and repeated time stamps dropped."""
+        prev = -math.inf if self.last_t is None else self.last_t
+        if not np.all(np.isfinite(t)):
+            raise ValueError(f"{self.where}: channel {self.raw_name!r}: time stamp "
+                             f"{t[~np.isfinite(t)][0]!s} after t = {prev:.9g} s")
+        big = np.abs(t) > MAX_TIME_S
+        if big.any():
+            raise ValueError(time_too_large(f"{self.where}: channel {self.raw_name!r}", float(t[big][0]), prev))
+        back = np.flatnonzero(np.diff(t) < 0)
+        if t[0] < prev or back.size:
+            i = 0 if t[0] < prev else back[0] + 1
+            before = prev if i == 0 else t[i - 1]
+            raise ValueError(f"{self.where}: channel {self.raw_name!r}: time goes backwards "
+                             f"from {before:.9g} s to {t[i]:.9g} s")
+        keep = np.empty(t.size, bool)
+        keep[0] = t[0] > prev
+        np.greater(t[1:], t[:-1], out=keep[1:])
+        if not keep.all():
+            self.n_dup += int(t.size - keep.sum())
+            if self.first_dup_t is None:
+                self.first_dup_t = float(t[~keep][0])
+            t, x = t[keep], x[keep]
+        return t, x
 
     def fix_rate(self) -> None:
         """Estimate the native rate from the samples so far (once)."""
@@ -300,9 +311,12 @@ class ChannelStream:
 
     def resample(self, tg: np.ndarray, tol: float) -> np.ndarray:
         """Values on the grid times ``tg`` (see the module notes)."""
-        y = np.full(tg.size, np.nan)
+        y = self._on_grid(tg, tol)
         tv, xv, n = self.tv, self.xv, self.tv.size
-        if n:
+        if y is None and not n:
+            y = np.full(tg.size, np.nan)
+        elif y is None:
+            y = np.full(tg.size, np.nan)
             a = np.searchsorted(tv, tg + tol, side="right") - 1
             ac = np.clip(a, 0, n - 1)
             bc = np.minimum(ac + 1, n - 1)
@@ -332,6 +346,27 @@ class ChannelStream:
             self.nan_runs += int(starts)
         self._prev_nan = bool(nan[-1]) if tg.size else self._prev_nan
         return y
+
+    def _on_grid(self, tg: np.ndarray, tol: float) -> np.ndarray | None:
+        """The values when every grid time has a sample within ``tol`` (a channel logged at
+        fs on the grid, the usual case), else None.  What :meth:`resample` computes then
+        (every grid time *exact*: the last sample <= t + tol, within tol), without a
+        search per grid time; the anti-alias mode filters even those, so it has none."""
+        tv, m = self.tv, tg.size
+        if self.mode == "anti-alias" or not m or not tv.size:
+            return None
+        a0 = int(np.searchsorted(tv, tg[0] + tol, side="right")) - 1
+        if a0 < 0 or a0 + m > tv.size:
+            return None
+        seg = tv[a0:a0 + m]
+        if not (np.abs(tg - seg) <= tol).all():
+            return None
+        # the sample after each one lies beyond its grid time + tol (so it is the last one <= t + tol)
+        if m > 1 and not (seg[1:] > tg[:-1] + tol).all():
+            return None
+        if a0 + m < tv.size and not tv[a0 + m] > tg[-1] + tol:
+            return None
+        return self.xv[a0:a0 + m].copy()
 
     def _filter(self, tg, sel, y) -> None:
         half, tab_t, tab_h = antialias_kernel(self.opts.fs)
@@ -571,11 +606,16 @@ class CommonTimeBase:
                 prev = max(prev, float(tv[i - 1]))
             j = int(np.searchsorted(tv, horizon, side="right"))
             if i < tv.size:
-                parts.append(tv[i:j + 1])
+                part = tv[i:j + 1]
+                # channels on the same time stamps (one CSV row, one MF4 channel group) add
+                # nothing to the union's gaps: each set of time stamps is taken once
+                if not any(q.size == part.size and q[0] == part[0] and np.array_equal(q, part) for q in parts):
+                    parts.append(part)
         if not math.isfinite(prev):
             return None
         u = np.concatenate([[prev]] + parts) if parts else np.array([prev])
-        u.sort(kind="stable")
+        if len(parts) > 1:  # one part lies after prev (its samples are > s >= prev): sorted already
+            u.sort(kind="stable")
         d = np.diff(u)
         big = np.flatnonzero((d > tj) & (u[:-1] <= end + self._tol))
         if big.size:
