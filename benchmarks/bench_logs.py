@@ -146,12 +146,14 @@ def _reading_layer(path: Path, repeat: int = 2) -> dict:
 
 
 def _read_10h() -> list[dict]:
-    from benchmarks.bench_analyze import _base_log, make_long_csv, make_long_mf4
+    from benchmarks.bench_analyze import make_long_csv, make_long_mf4
+    from roadclass.models.ride import load_ride, virtual_ride
+    from roadclass.scenarios.validation.virtual_log import DEFAULT_RIDE
 
     rows = []
     real = HOURS_LONG * 3600.0
     with tempfile.TemporaryDirectory() as tmp:
-        sig = _base_log()
+        sig = virtual_ride(load_ride(DEFAULT_RIDE)).signals  # the ride bench_analyze repeats, simulated once
         for fmt, maker in (("CSV", make_long_csv), ("MF4", make_long_mf4)):
             log = Path(tmp) / f"ride_10h.{fmt.lower()}"
             n = maker(log, HOURS_LONG, sig)
