@@ -226,20 +226,23 @@ def merge_sections(parts: list, same: tuple = ()) -> dict:
 
 # ------------------------------------------------------------------------- profile
 def profile_params(ctx: Context) -> ProfileParams:
-    """The profile estimator's settings of a pipeline run: the options' variant and
-    buffer, the log's sensors; with ``options.hold`` the real-bike options
+    """The profile estimator's settings of a pipeline run: the options' variant (``"auto"``:
+    ``"ml"`` with a deflection sensor, else ``"robust"``) and buffer, the log's sensors; with ``options.hold`` the real-bike options
     (``estimators.profile.hold_options`` of the log's vehicle: validity checks with
     lower bounds, the tyre's contact filter, the line mask; travel convention told
     from the signals), ``options.contact_length`` [m] replacing the vehicle's static
     contact length when given (a fitted one: ``roadclass calibrate``)."""
     o = ctx.options
+    sensors = tuple(c for c in ctx.channels if c != "speed")
+    variant = o.variant
+    if variant == "auto":  # ml with deflections, robust for an IMU alone (AnalyzeOptions.variant)
+        variant = "ml" if any(c in ("defl_front", "defl_rear") for c in sensors) else "robust"
     extra = {}
     if getattr(o, "hold", False):
         extra = hold_options(ctx.vehicle, absolute_travel="auto")
         if getattr(o, "contact_length", None) is not None:
             extra["contact_length"] = float(o.contact_length)
-    return ProfileParams(buffer_s=o.buffer_s, fs=o.fs, variant=o.variant,
-                         sensors=tuple(c for c in ctx.channels if c != "speed"), **extra)
+    return ProfileParams(buffer_s=o.buffer_s, fs=o.fs, variant=variant, sensors=sensors, **extra)
 
 
 def _profile_build(ctx: Context) -> ProfileEstimator:
@@ -303,9 +306,11 @@ def _runs(b: dict, fs: float) -> list[dict]:
 
 
 def _profile_describe(ctx: Context) -> dict:
-    d = {"variant": ctx.options.variant, "buffer_s": ctx.options.buffer_s, "vehicle": ctx.vehicle.to_dict()}
+    if not ctx.channels:
+        return {"variant": ctx.options.variant, "buffer_s": ctx.options.buffer_s, "vehicle": ctx.vehicle.to_dict()}
+    p = profile_params(ctx)
+    d = {"variant": p.variant, "buffer_s": ctx.options.buffer_s, "vehicle": ctx.vehicle.to_dict()}
     if getattr(ctx.options, "hold", False):
-        p = profile_params(ctx)
         d["hold"] = {"validity": list(p.validity), "contact_length_m": p.contact_length, "line_mask": p.line_mask,
                      "absolute_travel": p.absolute_travel, "bounds": p.bounds}
     return d

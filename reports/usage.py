@@ -436,6 +436,9 @@ figure { margin: 0.5em 0 1.5em 0; } svg { max-width: 100%; height: auto; }
 {% if p.bridged_distance_m > 0 %}<p>{{ '%.1f' % p.bridged_distance_m }} m of the distance were bridged over missing speed samples.</p>{% endif %}
 {% if p.unclassified_by_reason_m %}<table><tr><th class="l">unclassified because</th><th>distance [m]</th></tr>
 {% for r, d in p.unclassified_by_reason_m.items() %}<tr><td class="l">{{ r }}</td><td>{{ '%.1f' % d }}</td></tr>{% endfor %}</table>{% endif %}
+{% set bounds = p.get('unclassified_at_least_m') or {} %}{% if bounds.values()|sum > 0 %}<table><tr><th class="l">of the unclassified, with a lower bound</th><th>distance [m]</th></tr>
+{% for c, d in bounds.items() if d > 0 %}<tr><td class="l">at least {{ c }}</td><td>{{ '%.1f' % d }}</td></tr>{% endfor %}</table>
+<p>A buffer that a validity check rejected (lift-off, travel limit, clipping, impulsive) keeps its estimate from the spring deflections as a lower bound of its class: the road is at least that rough.</p>{% endif %}
 {% if t and t.buffers %}<p>Buffers classified: {{ t.buffers.classified }} of {{ t.buffers.n }};
 accuracy {{ '%.1f' % (100 * t.buffers.accuracy) if t.buffers.accuracy is not none else '–' }} %
 (95 % interval {{ '%.1f' % (100 * t.buffers.accuracy_ci95[0]) if t.buffers.accuracy_ci95[0] is not none else '–' }} –

@@ -25,9 +25,15 @@ def add_arguments(parser) -> None:
     a.add_argument("--truth", help="truth file of a virtual ride: adds estimated vs true")
     a.add_argument("--no-timestamps", action="store_true", dest="no_timestamps",
                    help="privacy: leave every time stamp out of the usage profile (the paper, Sec. 7)")
-    a.add_argument("--variant", default="robust",
-                   help="profile estimator variant (estimators.profile.VARIANTS; default: robust, tolerant "
-                        "of sensor noise; ml for clean signals)")
+    a.add_argument("--variant", default="auto",
+                   help="profile estimator variant (estimators.profile.VARIANTS) or auto (default: ml with "
+                        "deflection sensors, robust for an IMU alone)")
+    a.add_argument("--no-hold", action="store_false", dest="hold",
+                   help="the paper's linear-world estimator: no validity checks, lower bounds, tyre contact "
+                        "filter or line mask (default: the real-bike options)")
+    a.add_argument("--contact-length", type=float, dest="contact_length", metavar="MM",
+                   help="tyre contact length for the real-bike options [mm] (default: the vehicle TOML's fitted "
+                        "one from roadclass calibrate, else the vehicle's static contact length)")
     a.add_argument("--buffer-s", type=float, default=1.0, dest="buffer_s", help="buffer length [s] (default 1)")
     a.add_argument("--slope-source", default="auto", dest="slope_source",
                    help="slope for the hilliness: channel (the log's slope), kalman (filter on accel_x) or "
@@ -52,7 +58,7 @@ def run(args) -> int:
     from pathlib import Path
 
     from roadclass.scenarios.jsonio import check_writable
-    from roadclass.scenarios.usage.analyze import AnalyzeOptions, analyze_log, load_vehicle
+    from roadclass.scenarios.usage.analyze import AnalyzeOptions, analyze_log, load_vehicle, vehicle_contact_length
     from roadclass.scenarios.usage.outputs import OutputLock, problem_lines, publish, strict_failures
 
     out = Path(args.out)
@@ -66,7 +72,9 @@ def run(args) -> int:
             from roadclass.scenarios.usage.truth import load_truth
 
             truth = load_truth(args.truth)
-        opts = AnalyzeOptions(variant=args.variant, buffer_s=args.buffer_s, chunk_s=args.chunk_s,
+        contact = (args.contact_length / 1000.0 if args.contact_length is not None
+                   else vehicle_contact_length(args.vehicle))
+        opts = AnalyzeOptions(variant=args.variant, hold=args.hold, contact_length=contact, buffer_s=args.buffer_s, chunk_s=args.chunk_s,
                               timestamps=not args.no_timestamps, slope_source=args.slope_source)
         prof = analyze_log(args.log, vehicle=vehicle, channel_map=_channel_map_arg(args.map), options=opts,
                            truth=truth, progress=not args.quiet, dbc=args.dbc)

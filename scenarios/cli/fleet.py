@@ -26,7 +26,11 @@ def add_arguments(parser) -> None:
     a.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler (tcp://host:8786) instead of a local cluster")
     a.add_argument("--no-timestamps", action="store_true", dest="no_timestamps",
                    help="privacy: no time stamps, dates or paths in the profiles (the paper, Sec. 7)")
-    a.add_argument("--variant", default="robust", help="profile estimator variant (default: robust)")
+    a.add_argument("--variant", default="auto",
+                   help="profile estimator variant or auto (default: ml with deflection sensors, robust for an IMU "
+                        "alone)")
+    a.add_argument("--no-hold", action="store_false", dest="hold",
+                   help="the paper's linear-world estimator (default: the real-bike options)")
     a.add_argument("--buffer-s", type=float, default=1.0, dest="buffer_s", help="buffer length [s] (default 1)")
     a.add_argument("--quiet", action="store_true", help="no progress bar")
 
@@ -50,7 +54,8 @@ def run(args) -> int:
         if args.map:
             cmap = args.map[0] if len(args.map) == 1 and args.map[0].lower().endswith(".toml") else list(args.map)
         groups = [single_group(args.logs, vehicle=args.vehicle, dbc=args.dbc, channel_map=cmap, bike=args.bike)]
-    opts = AnalyzeOptions(variant=args.variant, buffer_s=args.buffer_s, timestamps=not args.no_timestamps)
+    opts = AnalyzeOptions(variant=args.variant, hold=args.hold, buffer_s=args.buffer_s,
+                          timestamps=not args.no_timestamps)
     workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
     res = run_fleet(groups, args.out, options=opts, workers=workers, scheduler=args.scheduler,
                     progress=not args.quiet)

@@ -79,7 +79,7 @@ from roadclass.scenarios.progress import progress as _progress
 from roadclass.scenarios.sources import PlausibilityChecker, check_rate, iter_log, require
 from roadclass.scenarios.usage.profile import UsageProfile
 
-__all__ = ["SLOPE_SOURCES", "RATE_NEEDS", "MAX_BUFFER_S", "FEED_S", "AnalyzeOptions", "Plan", "plan", "analyze_log",
+__all__ = ["vehicle_contact_length", "SLOPE_SOURCES", "RATE_NEEDS", "MAX_BUFFER_S", "FEED_S", "AnalyzeOptions", "Plan", "plan", "analyze_log",
            "load_vehicle"]
 
 #: Native rate each estimator needs of its channels [Hz] (``sources.check_rate``): the
@@ -114,11 +114,23 @@ class AnalyzeOptions:
     Attributes
     ----------
     variant : str
-        Profile estimator variant (``estimators.profile.VARIANTS``; default
-        ``"robust"``: a real log's deflection sensors carry noise, and the plain
-        ``"ml"`` variant reads 0.1 mm of white noise as road (95.9 % instead of
-        99.7 % on the A-H track, 49.6 % at 1 mm) while ``"robust"`` keeps 98.5 %
-        (97.5 % at 1 mm).  Choose ``"ml"`` for clean, simulated signals.
+        Profile estimator variant (``estimators.profile.VARIANTS``) or ``"auto"``
+        (default): ``"ml"`` when the log has a spring deflection sensor, ``"robust"``
+        for an IMU alone -- the variants that held up best in the reality twin's
+        all-effects world with ``hold`` (issue 9; README, "The reality twin").  In the
+        linear world with white sensor noise and without ``hold``, ``"robust"`` is the
+        one that tolerates the noise (``"ml"`` 95.9 % instead of 99.7 % at 0.1 mm).
+    hold : bool
+        The profile estimator's real-bike options (default True;
+        ``estimators.registry.profile_params``): validity checks that leave lift-off,
+        travel-limit, clipped, impulsive and fast-speed-change buffers unclassified
+        with their reason and keep a lower bound ("at least F") from the deflections,
+        the tyre's contact filter, the spectral line mask; the travel convention is
+        told from the signals.  False: the paper's linear-world estimator.
+    contact_length : float or None
+        Tyre contact length for ``hold`` [m]; None (default): the vehicle's static
+        contact length (``estimators.profile.tyre_contact_length``); ``roadclass
+        calibrate`` fits an effective one (its TOML's ``[estimator]`` table).
     buffer_s : float
         Buffer length Delta t_buf [s] of the profile estimator.
     fs : float
@@ -133,7 +145,9 @@ class AnalyzeOptions:
         Standard distance of curviness and hilliness per km [m] (the paper: 1 km).
     """
 
-    variant: str = "robust"
+    variant: str = "auto"
+    hold: bool = True
+    contact_length: float | None = None
     buffer_s: float = 1.0
     fs: float = 100.0
     chunk_s: float = 60.0
@@ -142,8 +156,12 @@ class AnalyzeOptions:
     segment_length: float = 1000.0
 
     def __post_init__(self):
-        if self.variant not in VARIANTS:
-            raise ValueError(f"AnalyzeOptions.variant: unknown {self.variant!r}; valid: {', '.join(VARIANTS)}")
+        if self.variant != "auto" and self.variant not in VARIANTS:
+            raise ValueError(f"AnalyzeOptions.variant: unknown {self.variant!r}; valid: auto, {', '.join(VARIANTS)}")
+        if not isinstance(self.hold, bool):
+            raise ValueError(f"AnalyzeOptions.hold: must be a bool, got {self.hold!r}")
+        if self.contact_length is not None:
+            positive("AnalyzeOptions.contact_length", self.contact_length, "m", allow_zero=True)
         if self.slope_source not in SLOPE_SOURCES:
             raise ValueError(f"AnalyzeOptions.slope_source: unknown {self.slope_source!r}; valid: "
                              f"{', '.join(SLOPE_SOURCES)}")
@@ -171,6 +189,27 @@ def load_vehicle(path: str | os.PathLike | None) -> VehicleParams:
         return VehicleParams.from_toml(p)
     except (ValueError, TypeError) as exc:  # ValueError includes tomllib.TOMLDecodeError
         raise ValueError(f"vehicle {p}: {' '.join(str(exc).split())}") from None
+
+
+def vehicle_contact_length(path: str | os.PathLike | None) -> float | None:
+    """The fitted tyre contact length [m] of a vehicle TOML written by ``roadclass
+    calibrate`` (its ``[estimator]`` table's ``contact_length``), None when the file has
+    none (or there is no file); errors name the file."""
+    if path is None:
+        return None
+    import tomllib
+
+    p = Path(path)
+    try:
+        est = tomllib.loads(p.read_text(encoding="utf-8")).get("estimator", {})
+    except (OSError, ValueError) as exc:
+        raise ValueError(f"vehicle {p}: {' '.join(str(exc).split())}") from None
+    bad = sorted(set(est) - {"contact_length"})
+    if bad:
+        raise ValueError(f"vehicle {p}: [estimator] has unknown key(s) {', '.join(bad)}; valid: contact_length")
+    if "contact_length" not in est:
+        return None
+    return positive(f"vehicle {p}: [estimator] contact_length", est["contact_length"], "m", allow_zero=True)
 
 
 # ------------------------------------------------------------------------- planning

@@ -21,6 +21,7 @@ out; durations, distances and the order of the segments stay.
 | ``bridged_distance_m`` | part of ``distance_m`` bridged over missing speed [m] |
 | ``road_class_distance_m`` | {"A" ... "H", "unclassified"} [m], summing to ``distance_m`` |
 | ``unclassified_by_reason_m`` | {reason: distance [m]}, summing to the unclassified distance |
+| ``unclassified_at_least_m`` | {"A" ... "H": distance [m]}: the part of the unclassified distance whose class has a lower bound ("at least F": buffers a validity check rejected, estimated from the deflections) |
 | ``segments`` | runs of buffers with the same class and reason: [{t_start_s, t_end_s, duration_s, distance_m, mean_speed_mps, road_class ("A" ... "H" or null), reason (null when classified)}], distances summing to ``distance_m`` |
 | ``curves`` | [{t_start_s, t_end_s, duration_s, mean_radius_m (Eq. 4), mean_angle_deg (Eq. 4), curviness_rad (Eq. 5), direction ("left" / "right"), mean_speed_mps, mean_roll_deg, length_m}], or null |
 | ``curve_counts`` | {radius_edges_m, angle_edges_deg, counts (rows = radius bins, columns = angle bins), counts_left, counts_right, curviness_edges_rad, curviness_counts, n_out_of_range, n_small (candidates turning <= 60 deg), n_interrupted, n_incomplete, axes}, or null |
@@ -202,6 +203,10 @@ class UsageProfile:
             f"{k} {v / 1000:.3f}" for k, v in rcd.items() if v > 0 or k == "unclassified"))
         for why, m in (d.get("unclassified_by_reason_m") or {}).items():
             lines.append(f"  unclassified, {why}: {m:.1f} m")
+        bound = {c: m for c, m in (d.get("unclassified_at_least_m") or {}).items() if m > 0}
+        if bound:
+            lines.append("  of the unclassified, with a lower bound [km]: " + "  ".join(
+                f"at least {c} {m / 1000:.3f}" for c, m in bound.items()))
         if d.get("curves") is not None:
             c = d["curviness_per_km"]["mean_rad_per_km"]
             lines.append(f"curves: {len(d['curves'])}, curviness " + (f"{c:.2f} rad/km" if c is not None else "n/a"))

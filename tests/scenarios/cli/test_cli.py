@@ -71,7 +71,7 @@ def test_parsing_of_each_command():
     a = build_parser("analyze").parse_args(["analyze", "log.csv", "--out", "o", "--map", "speed=V[km/h]",
                                             "--map", "roll=R[deg]", "--no-timestamps"])
     assert (a.log, a.map, a.no_timestamps, a.variant, a.buffer_s) == \
-        ("log.csv", ["speed=V[km/h]", "roll=R[deg]"], True, "robust", 1.0)
+        ("log.csv", ["speed=V[km/h]", "roll=R[deg]"], True, "auto", 1.0)
 
 
 def test_a_command_parser_is_built_only_for_the_named_command():

@@ -52,9 +52,20 @@ def ride_files(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def round_trip(ride_files, tmp_path_factory):
+    """The default ride analysed as defaults do (the real-bike options on)."""
     log, truth = ride_files
     out = tmp_path_factory.mktemp("analysis")
     assert cli_main_quiet(["analyze", log, "--truth", truth, "--out", out, "--quiet"]) == 0
+    return json.loads((out / "usage_profile.json").read_text()), out
+
+
+@pytest.fixture(scope="module")
+def round_trip_linear(ride_files, tmp_path_factory):
+    """The default ride (the linear model's world) with the paper's linear-world
+    estimator (``--no-hold``): every buffer classified."""
+    log, truth = ride_files
+    out = tmp_path_factory.mktemp("analysis_linear")
+    assert cli_main_quiet(["analyze", log, "--truth", truth, "--out", out, "--quiet", "--no-hold"]) == 0
     return json.loads((out / "usage_profile.json").read_text()), out
 
 
@@ -69,8 +80,8 @@ def _adds_up(p):
 
 
 # ----------------------------------------------------------------------- round trip
-def test_round_trip_road_classes(round_trip):
-    p, _ = round_trip
+def test_round_trip_road_classes(round_trip_linear):
+    p, _ = round_trip_linear
     t = p["truth"]
     _adds_up(p)
     assert t["distance_m"]["rel_err"] == pytest.approx(0.0, abs=0.002)
@@ -84,6 +95,27 @@ def test_round_trip_road_classes(round_trip):
     cm = np.array(t["buffers"]["confusion"])
     i, j = np.indices(cm.shape)
     assert cm[np.abs(i - j) >= 2].sum() <= 10  # the default ride changes class 10 times
+
+
+def test_round_trip_with_the_real_bike_options_keeps_the_rough_classes_as_bounds(round_trip):
+    """With the defaults (``hold``) the default ride's rough stretches, whose linear-model
+    deflections go beyond a real suspension's travel, are unclassified with the reason
+    of their check and keep a lower bound: per class, classified + bounded distance is
+    the true distance within 3 % of it + 0.2 % of the ride (the linear world reads the
+    bound's class right most of the time; a few G buffers read H)."""
+    p, _ = round_trip
+    t = p["truth"]
+    _adds_up(p)
+    assert p["estimators"]["profile"]["variant"] == "ml" and "hold" in p["estimators"]["profile"]
+    bound = p["unclassified_at_least_m"]
+    assert sum(bound.values()) <= p["road_class_distance_m"]["unclassified"] + 1e-9
+    assert sum(bound.values()) > 0.01 * p["distance_m"]  # the ride's F and G stretches
+    assert set(p["unclassified_by_reason_m"]) <= {"lift-off", "travel limit", "speed change", "speed below v_min",
+                                                  "incomplete buffer", "impulsive", "clipped"}
+    for c, row in t["road_class_distance_m"].items():
+        if c != "unclassified":
+            assert abs(row["estimated"] + bound[c] - row["true"]) <= 0.03 * row["true"] + 0.002 * p["distance_m"], \
+                (c, row, bound[c])
 
 
 def test_round_trip_curves(round_trip):
@@ -563,3 +595,27 @@ def test_analyze_without_truth_imports_no_plotting_and_no_ride_models(clean, tmp
     out = json.loads(res.stdout.strip().splitlines()[-1])
     assert out == {"rc": 0, "loaded": []}
     assert (tmp_path / "out" / "usage_profile.html").read_text().count("<svg") >= 4
+
+
+def test_a_calibrated_contact_length_reaches_the_profile_estimator(ride_files, tmp_path, capsys):
+    """The vehicle TOML's [estimator] contact_length (what roadclass calibrate writes)
+    is the real-bike options' contact length; --contact-length [mm] overrides it; an
+    unknown key of that table is an error naming it."""
+    log, _ = ride_files
+    short = tmp_path / "short.csv"
+    lines = log.read_text().splitlines()
+    short.write_text("\n".join(lines[:6002]) + "\n")  # the header and 60 s
+    veh = tmp_path / "bike.toml"
+    veh.write_text("[vehicle]\nm_s = 283.0\n\n[estimator]\ncontact_length = 0.2\n")
+    out = tmp_path / "a"
+    assert cli_main_quiet(["analyze", short, "--vehicle", veh, "--out", out, "--quiet"]) == 0
+    hold = json.loads((out / "usage_profile.json").read_text())["estimators"]["profile"]["hold"]
+    assert hold["contact_length_m"] == 0.2
+    out = tmp_path / "b"
+    assert cli_main_quiet(["analyze", short, "--vehicle", veh, "--contact-length", "100", "--out", out,
+                           "--quiet"]) == 0
+    assert json.loads((out / "usage_profile.json").read_text())["estimators"]["profile"]["hold"][
+        "contact_length_m"] == pytest.approx(0.1)
+    veh.write_text("[vehicle]\nm_s = 283.0\n\n[estimator]\ncontact = 0.2\n")
+    rc, _, err = _main(["analyze", short, "--vehicle", veh, "--out", tmp_path / "c", "--quiet"], capsys)
+    assert rc == 2 and "unknown key(s) contact" in err and len(err.strip().splitlines()) == 1
