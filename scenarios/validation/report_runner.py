@@ -59,7 +59,7 @@ from roadclass.scenarios.validation.config import load_scenario
 from roadclass.scenarios.validation.metrics import CONFUSION_AXES
 
 __all__ = ["VARIANT_ROLES", "collect", "findings", "robustness_scenario", "pool_tracks", "robustness_findings",
-           "robustness_finding", "robustness_knowledge_finding", "ROBUSTNESS_CONFIGS", "run_report"]
+           "robustness_finding", "robustness_knowledge_finding", "robustness_checks", "ROBUSTNESS_CONFIGS", "run_report"]
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -764,6 +764,51 @@ def robustness_knowledge_finding(rob: dict) -> str | None:
     return txt + "."
 
 
+def robustness_checks(rob: dict) -> list:
+    """Issue 9's targets (``targets.REALISTIC`` for the deflections, our
+    ``targets.REALISTIC_IMU`` for the IMU) as checks of the report, on the last
+    configuration of ``rob["configs"]`` (the most the estimator knows) and the variant
+    ``roadclass analyze`` picks for the sensor set (``"auto"``: ``"ml"`` with
+    deflections, ``"robust"`` for an IMU alone): all effects together (accuracy, share
+    classified, errors of 2+ classes), the worst effect alone, the ideal world."""
+    cfgs = rob.get("configs") or []
+    if not cfgs:
+        return []
+    last = cfgs[-1]
+    out = []
+    for sname, tgt, variant in (("deflections", targets.REALISTIC, "ml"), ("imu", targets.REALISTIC_IMU, "robust")):
+        if sname not in [s["name"] for s in rob["sensor_sets"]] or variant not in rob["variants"]:
+            continue
+        cells = {r["world"]: r for r in last["pooled"] if r["sensor_set"] == sname and r["variant"] == variant}
+        src = "scenarios/validation/targets.py: " + ("REALISTIC" if sname == "deflections" else "REALISTIC_IMU")
+        where = f"'{last['name']}', '{variant}', {sname}"
+        a = cells.get(realistic_runner.WORLD_ALL)
+        if a is not None:
+            acc = a["accuracy"]
+            out.append(_check("robustness", f"all effects: accuracy ({where})", _pct(acc) if acc is not None else "–",
+                              "-", f">= {_pct(tgt['all_accuracy'])}", acc is not None and acc >= tgt["all_accuracy"], src))
+            sh = a["share_classified"]
+            out.append(_check("robustness", f"all effects: share of the distance classified ({where})",
+                              _pct(sh) if sh is not None else "–", "-", f">= {_pct(tgt['all_classified'])}",
+                              sh is not None and sh >= tgt["all_classified"], src,
+                              note=f"+ {_pct(a.get('share_bounded') or 0.0)} with a lower bound"))
+            out.append(_check("robustness", f"all effects: errors of 2+ classes ({where})", str(a["errors_2plus"]),
+                              "-", f"<= {tgt['all_errors_2plus']}", a["errors_2plus"] <= tgt["all_errors_2plus"], src))
+        alone = [(w, cells[w]["accuracy"]) for w in rob["effects"] if w in cells]
+        if alone:
+            w, acc = min(alone, key=lambda x: -1.0 if x[1] is None else x[1])
+            out.append(_check("robustness", f"each effect alone: the worst, '{w}' ({where})",
+                              _pct(acc) if acc is not None else "–", "-", f">= {_pct(tgt['each_accuracy'])}",
+                              acc is not None and acc >= tgt["each_accuracy"], src))
+        i = cells.get(realistic_runner.WORLD_IDEAL)
+        if i is not None:
+            acc = i["accuracy"]
+            out.append(_check("robustness", f"ideal world: accuracy ({where})", _pct(acc) if acc is not None else "–",
+                              "-", f">= {_pct(tgt['ideal_accuracy'])}", acc is not None and acc >= tgt["ideal_accuracy"],
+                              src))
+    return out
+
+
 # ---------------------------------------------------------------------------- findings
 def _classes(n: int) -> str:
     return f"{n} class" + ("" if n == 1 else "es")
@@ -973,9 +1018,10 @@ def collect(seeds=None, quick: bool = False, progress: bool = True) -> dict:
     curves_part = _curves_part(seeds, quick, progress, checks, timing)
     hills_part = _hills_part(seeds, quick, progress, checks, timing)
     robustness_part = _robustness_part(quick, progress, timing)
+    checks += robustness_checks(robustness_part)
     timing["total_s"] = time.perf_counter() - t_all
 
-    order = {"model": 0, "roads": 1, "profile": 2, "curves": 3, "hills": 4}
+    order = {"model": 0, "roads": 1, "profile": 2, "curves": 3, "hills": 4, "robustness": 5}
     checks.sort(key=lambda c: order[c["section"]])  # stable: keeps the order within a section
     meta = {
         "created_utc": _dt.datetime.now(_dt.timezone.utc).replace(microsecond=0).isoformat(),

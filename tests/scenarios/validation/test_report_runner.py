@@ -242,6 +242,36 @@ def test_knowledge_finding_compares_the_first_and_last_configuration_with_the_ta
     assert "-- not met" in report_runner.robustness_knowledge_finding(rob)
 
 
+def test_robustness_checks_hold_the_issues_targets_against_the_last_configuration():
+    """targets.REALISTIC for the deflections with 'ml', targets.REALISTIC_IMU for the IMU
+    with 'robust' (analyze's auto variant), on the last configuration: all effects
+    (accuracy, share classified, 2+ errors), the worst effect alone, the ideal world."""
+    from roadclass.scenarios.validation import targets
+    acc = {(w, v, s): 0.99 for w in ("ideal", "contact_patch", "lift_off", "all") for v in ("ml", "robust")
+           for s in ("deflections", "imu")}
+    rob = _rob(acc)
+    assert report_runner.robustness_checks(rob) == []  # no configurations
+    last = [dict(r) for r in rob["pooled"]]
+    for r in last:
+        if (r["world"], r["variant"], r["sensor_set"]) == ("lift_off", "ml", "deflections"):
+            r["accuracy"] = 0.97  # the worst effect alone, below 98 %
+        if r["world"] == "all":
+            r.update(accuracy=0.975, share_classified=0.95, errors_2plus=0, share_bounded=0.04)
+        if r["world"] == "ideal" and r["sensor_set"] == "deflections":
+            r["accuracy"] = 0.996
+    rob["configs"] = [{"name": "nominal", "pooled": rob["pooled"]}, {"name": "calibrated", "pooled": last}]
+    checks = report_runner.robustness_checks(rob)
+    by = {(c["item"].split(" (")[0], c["item"].rsplit(", ", 1)[-1].rstrip(")")): c for c in checks}
+    assert len(checks) == 10 and all(c["section"] == "robustness" for c in checks)
+    d = "deflections"
+    assert by[("all effects: accuracy", d)]["passed"] is True
+    assert by[("all effects: share of the distance classified", d)]["note"] == "+ 4.00 % with a lower bound"
+    assert by[("each effect alone: the worst, 'lift_off'", d)]["passed"] is False
+    assert by[("ideal world: accuracy", d)]["passed"] is True
+    assert "'calibrated', 'robust', imu" in by[("ideal world: accuracy", "imu")]["item"]
+    assert by[("ideal world: accuracy", "imu")]["threshold"] == f">= {100 * targets.REALISTIC_IMU['ideal_accuracy']:.2f} %"
+
+
 def test_robustness_findings_without_classified_buffers():
     acc = {(w, v, s): None for w in ("ideal", "contact_patch", "lift_off", "all") for v in ("ml", "robust")
            for s in ("deflections", "imu")}
@@ -270,7 +300,11 @@ def test_report_has_the_robustness_section(quick):
     assert len(rob["rows"]) == len(rob["pooled"]) * len(scn.tracks)
     assert data["meta"]["seeds"]["robustness"] == list(scn.seeds)
     assert [s["name"] for s in rob["sensor_sets"]] == list(scn.sensor_sets)  # order survives the JSON file
-    (line,) = [f["text"] for f in data["findings"] if f["kind"] == "reality twin"]
-    assert line == report_runner.robustness_finding(rob)
+    lines = [f["text"] for f in data["findings"] if f["kind"] == "reality twin"]
+    assert lines == [report_runner.robustness_finding(rob), report_runner.robustness_knowledge_finding(rob)]
+    assert [c["name"] for c in rob["configs"]] == list(report_runner.ROBUSTNESS_CONFIGS)
+    assert all(len(c["pooled"]) == len(rob["pooled"]) for c in rob["configs"])
+    cal = rob["configs"][-1]["calibration"]
+    assert set(cal) == set(scn.worlds()) and all(c["seed"] in scn.tuning_seeds for c in cal.values())
     html = (out / "report.html").read_text(encoding="utf-8")
     assert '<section id="robustness">' in html
