@@ -26,7 +26,8 @@ End to end (issue 11, "Speed"): ``roadclass analyze`` on the default 29-minute r
 installed ``roadclass`` script, interpreter start, imports, reading, the estimators and
 usage_profile.json / .html included -- best of ``CLI_REPEAT``; ``ratio = ride duration /
 wall time`` (goal 1e3).  The note gives the import time of the command's modules alone
-(a fresh ``python -c "import ..."``), to show what the imports cost of the total.
+(a fresh ``python -c "import ..."``) and that of scipy.signal beside numpy, to show
+what the imports cost of the total.
 """
 from __future__ import annotations
 
@@ -186,11 +187,14 @@ def cli_row(sig: dict, tmp: Path, repeat: int = CLI_REPEAT) -> dict:
                          "roadclass.scenarios.usage.analyze, roadclass.scenarios.usage.outputs, "
                          "roadclass.reports.usage"]) for _ in range(repeat))
     start = min(_wall([sys.executable, "-c", "pass"]) for _ in range(repeat))
+    numpy = min(_wall([sys.executable, "-c", "import numpy"]) for _ in range(repeat))
+    signal = min(_wall([sys.executable, "-c", "import numpy, scipy.signal"]) for _ in range(repeat))
     wall = min(walls)
     return {"name": "roadclass analyze, default 29 min ride, fresh process: real time / wall time", "goal": "cli",
             "ratio": real / wall, "fast_s": wall, "reference_s": real,
             "note": f"best of {repeat}: {wall:.2f} s (runs {', '.join(f'{w:.2f}' for w in walls)} s); of it "
-                    f"interpreter start {start:.2f} s, imports of the command's modules {imports - start:.2f} s"}
+                    f"interpreter start {start:.2f} s, imports of the command's modules {imports - start:.2f} s; "
+                    f"scipy.signal, if the reading layer imports it, adds {signal - numpy:.2f} s"}
 
 
 def run(repeat: int = 2) -> list[dict]:
