@@ -49,6 +49,11 @@ CLI_REPEAT = 3
 _ROOT = Path(__file__).resolve().parents[1]
 
 GOALS = {
+    "estimators": Goal(measures="1 h of log / wall time of the three estimators alone (profile \"robust\", curves, "
+                                "hilliness on the slope channel) on the default ride's arrays, fed as analyze feeds them "
+                                "(FEED_S pieces), best of 3",
+                       bound=1e4, why="issue 11, Speed: the estimator side's share of the 1e4x goal (the reading "
+                                      "layer needs its own share on top)"),
     "cli": Goal(measures="duration of the default ride (1754 s) / wall time of `roadclass analyze ride.csv --out DIR` "
                          f"in a fresh process (imports, reading, estimators, JSON and HTML), best of {CLI_REPEAT}",
                 bound=1e3, why="issue 11, Speed: the default 29 min ride end to end >= 1e3x real time"),
@@ -197,11 +202,50 @@ def cli_row(sig: dict, tmp: Path, repeat: int = CLI_REPEAT) -> dict:
                     f"scipy.signal, if the reading layer imports it, adds {signal - numpy:.2f} s"}
 
 
+def estimator_row(sig: dict, hours: float = 1.0, repeat: int = 3) -> dict:
+    """The three estimators alone on ``hours`` of the default ride's arrays (repeated, time
+    stamps continued), fed in ``FEED_S`` pieces as ``analyze_log`` feeds them."""
+    from roadclass.estimators.curves import CurveEstimator
+    from roadclass.estimators.hilliness import HillinessEstimator
+    from roadclass.estimators.profile import ProfileEstimator
+    from roadclass.scenarios.usage.analyze import FEED_S, AnalyzeOptions
+
+    opts = AnalyzeOptions()
+    n = int(round(hours * 3600 * opts.fs))
+    reps = -(-n // sig["time"].size)
+    big = {c: np.tile(v, reps)[:n] for c, v in sig.items()}
+    big["time"] = np.arange(n) / opts.fs
+    step = int(round(FEED_S * opts.fs))
+
+    def once():
+        ests = [ProfileEstimator(variant=opts.variant, buffer_s=opts.buffer_s, fs=opts.fs), CurveEstimator(),
+                HillinessEstimator()]
+        for a in range(0, n, step):
+            for est in ests:
+                est.update({c: big[c][a:a + step] for c in est.channels})
+        for est in ests:
+            est.finish()
+
+    once()  # the profile estimator's prepared core is cached per configuration, as in a long run
+    walls = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        once()
+        walls.append(time.perf_counter() - t0)
+    wall = min(walls)
+    real = n / opts.fs
+    return {"name": f"estimators alone, {hours:g} h of the default ride: real time / wall time", "goal": "estimators",
+            "ratio": real / wall, "fast_s": wall, "reference_s": real,
+            "note": f"best of {repeat}: {wall:.3f} s (runs {', '.join(f'{w:.3f}' for w in walls)} s), fed in "
+                    f"{FEED_S:g} s pieces"}
+
+
 def run(repeat: int = 2) -> list[dict]:
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         sig = _base_log()
+        rows.append(estimator_row(sig))
         rows.append(cli_row(sig, tmp))
         for fmt, maker in (("CSV", make_long_csv), ("MF4", make_long_mf4)):
             log = tmp / f"ride_10h.{fmt.lower()}"
