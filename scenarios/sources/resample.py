@@ -109,14 +109,15 @@ def antialias_kernel(fs: float) -> tuple[float, np.ndarray, np.ndarray]:
     h : numpy.ndarray
         Kernel values at ``tau`` [1/s]; h integrates to 1 over -half..half.
     """
-    from scipy.signal import kaiser_beta  # scipy only once a log is read
-
     attenuation = 80.0
     nyq = fs / 2
     f_pass, f_stop = 0.8 * nyq, nyq
     cutoff = (f_pass + f_stop) / 2
     half = (attenuation - 7.95) / (14.36 * (f_stop - f_pass)) / 2
-    beta = kaiser_beta(attenuation)
+    # Kaiser's beta for an attenuation above 50 dB (Kaiser 1974; Oppenheim & Schafer,
+    # Eq. 7.62): beta = 0.1102 (A - 8.7), the formula scipy.signal.kaiser_beta uses there
+    # (test_resample pins it); written out, as importing scipy.signal costs 1-2 s
+    beta = 0.1102 * (attenuation - 8.7)
     tau = np.linspace(0.0, half, 8193)
     window = np.i0(beta * np.sqrt(np.clip(1 - (tau / half) ** 2, 0, None))) / np.i0(beta)
     h = 2 * cutoff * np.sinc(2 * cutoff * tau) * window

@@ -223,3 +223,14 @@ def test_short_roll_spike_is_not_degrees(tmp_path):
     write_csv(p, {"time": t, "roll": roll})
     d = read_log(p)
     assert d["roll"].max() == 2.0
+
+
+def test_kaiser_beta_is_scipys():
+    """The anti-alias kernel's beta written out (Kaiser's formula for A > 50 dB) is what
+    scipy.signal.kaiser_beta gives for the kernel's 80 dB."""
+    from scipy.signal import kaiser_beta
+
+    from roadclass.scenarios.sources import resample
+
+    assert 0.1102 * (80.0 - 8.7) == kaiser_beta(80.0)
+    assert "kaiser_beta(" not in __import__("inspect").getsource(resample.antialias_kernel)
