@@ -147,7 +147,6 @@ estimator with those sensors only.
 from __future__ import annotations
 
 import dataclasses
-import warnings
 from dataclasses import dataclass
 from typing import Mapping, Sequence
 
@@ -652,9 +651,14 @@ class _Core:
         inside = (j >= 0) & (j < nf)
         jc = np.clip(j, 0, nf - 1)
         nb = np.where(inside[None, None] & usable[:, :, jc], value[:, :, jc], np.nan)  # (B, S, nf, 6)
-        with np.errstate(invalid="ignore"), warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN neighbourhoods
-            ref = np.nanmedian(nb, axis=3)
+        # median of the finite neighbours (np.nanmedian's result, without its per-slice
+        # masked-array path): sorted, NaN last, the middle one or the mean of the two
+        srt = np.sort(nb, axis=3)
+        k = np.isfinite(srt).sum(axis=3, keepdims=True)
+        lo = np.take_along_axis(srt, np.maximum(k - 1, 0) // 2, axis=3)[..., 0]
+        hi = np.take_along_axis(srt, np.minimum(k // 2, 5), axis=3)[..., 0]
+        ref = np.where(k[..., 0] > 0, (lo + hi) / 2, np.nan)
+        with np.errstate(invalid="ignore"):
             peak = usable & (value > self.cfg.line_ratio * ref)
         line = peak.copy()
         line[:, :, 1:] |= peak[:, :, :-1]
