@@ -15,6 +15,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--variant", help="estimator variant (profile scenarios)")
     parser.add_argument("--quick", action="store_true",
                         help="the scenario's small subset (runners with a quick option: realistic)")
+    parser.add_argument("--knowledge", choices=("nominal", "hold", "calibrated"),
+                        help="realistic scenarios: what the estimator knows -- nominal (default), hold (the "
+                             "real-bike options), calibrated (bike and contact length fitted on a tuning seed)")
     parser.add_argument("--out", default="out", help="output folder (default: out)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
@@ -46,6 +49,13 @@ def run(args) -> int:
             raise ValueError(f"--quick: the runner of {cfg['name']!r} (kind {kind!r}) has no quick subset; "
                              f"kinds with one: {', '.join(quick_kinds) or 'none'}")
         options["quick"] = True
+    if args.knowledge is not None:
+        if kind != "realistic":
+            raise ValueError(f"--knowledge applies to realistic scenarios only; {cfg['name']!r} is of kind {kind!r}")
+        from roadclass.scenarios.validation import realistic_runner
+
+        scn = realistic_runner.RealisticScenario.from_config(cfg)
+        options.update(realistic_runner.knowledge_run_args(args.knowledge, scn))
     result = run_scenario(cfg, seeds=args.seed, out=Path(args.out), progress=not args.quiet, **options)
     print(result.summary())
     path = write_json(result.to_dict(), Path(args.out) / f"{cfg['name']}.json")

@@ -92,7 +92,7 @@ import numpy as np
 
 from roadclass.estimators.calibrate import calibrate, catalogue_nominal
 from roadclass.estimators.profile import (SENSOR_OUTPUTS, VALIDITY_CHECKS, VARIANTS, ProfileParams,
-                                          fit_contact_length, tyre_contact_length)
+                                          fit_contact_length, hold_options, tyre_contact_length)
 from roadclass.models.constants import G_N
 from roadclass.models import iso8608
 from roadclass.models.road import build_track
@@ -107,7 +107,8 @@ from roadclass.scenarios.validation import profile_runner
 from roadclass.scenarios.validation.metrics import CONFUSION_AXES, class_scores
 
 __all__ = ["RealisticScenario", "RealisticValidation", "TRACKS", "RAMP_KEYS", "WORLD_IDEAL", "WORLD_ALL",
-           "VEHICLE_KNOWLEDGE", "world_params", "catalogue", "twin_ride", "ramp_rides", "constant_rides",
+           "VEHICLE_KNOWLEDGE", "KNOWLEDGE", "knowledge_run_args", "world_params", "catalogue", "twin_ride",
+           "ramp_rides", "constant_rides",
            "score_rows", "estimator_vehicle", "run"]
 
 #: Tracks of the family.
@@ -567,6 +568,32 @@ def _pool_diag(diags: list) -> dict:
             "frames": int(sum(d["frames"] for d in diags)),
             "frames_received": int(sum(d["frames_received"] for d in diags)),
             "max_travel_m": {e: float(max(d["max_travel_m"][e] for d in diags)) for e in ("front", "rear")}}
+
+
+#: What the estimator knows (``roadclass validate realistic --knowledge``, the report's
+#: Robustness comparison): name -> (label, ``run`` arguments; ``"hold"`` stands for
+#: ``estimators.profile.hold_options`` of the scenario's bike with each world's travel
+#: sensors).
+KNOWLEDGE: dict = {
+    "nominal": ("nominal bike, each variant's defaults (point contact, no checks)", {}),
+    "hold": ("nominal bike + real-bike options (validity checks with lower bounds, the static tyre contact "
+             "filter, the line mask)", {"profile_options": "hold"}),
+    "calibrated": ("bike and tyre contact length calibrated on a tuning seed's rides + real-bike options",
+                   {"profile_options": "hold", "contact_length": "fitted", "vehicle_knowledge": "calibrated"}),
+}
+
+
+def knowledge_run_args(name: str, scn: RealisticScenario) -> dict:
+    """The keyword arguments of :func:`run` for a ``KNOWLEDGE`` entry."""
+    if name not in KNOWLEDGE:
+        raise ValueError(f"knowledge: unknown {name!r}; valid: {', '.join(KNOWLEDGE)}")
+    kw = dict(KNOWLEDGE[name][1])
+    if kw.get("profile_options") == "hold":
+        opts = {**hold_options(catalogue(scn)[0]), "absolute_travel": "world"}
+        if "contact_length" in kw:
+            opts["contact_length"] = kw.pop("contact_length")
+        kw["profile_options"] = opts
+    return kw
 
 
 def estimator_vehicle(scn: RealisticScenario, world: str, knowledge: str = "nominal",

@@ -45,7 +45,7 @@ from pathlib import Path
 
 import numpy as np
 
-from roadclass.estimators.profile import ProfileParams, classify_log, hold_options
+from roadclass.estimators.profile import ProfileParams, classify_log
 from roadclass.estimators.slope import SlopeParams, estimate_slope
 from roadclass.models import iso8608
 from roadclass.models.iso8608 import ROAD_CLASSES
@@ -83,17 +83,9 @@ VARIANT_ROLES: dict = {
 SCENARIOS: dict = {"profile": "paper_a_to_h", "shaping_filter": "shaping_filter_a_to_h",
                    "curves": "curvy_road", "hills": "mountain_road", "robustness": "realistic"}
 
-#: What the estimator knows in the Robustness section's comparison (issue 9 part 3): name
-#: -> (label, ``realistic_runner.run`` arguments; ``"hold"`` stands for
-#: ``estimators.profile.hold_options`` of the scenario's bike with each world's travel
-#: sensors).  The first is the section's main table.
-ROBUSTNESS_CONFIGS: dict = {
-    "nominal": ("nominal bike, each variant's defaults (point contact, no checks)", {}),
-    "hold": ("nominal bike + real-bike options (validity checks with lower bounds, the static tyre contact "
-             "filter, the line mask)", {"profile_options": "hold"}),
-    "calibrated": ("bike and tyre contact length calibrated on a tuning seed's ramp ride + real-bike options",
-                   {"profile_options": "hold", "contact_length": "fitted", "vehicle_knowledge": "calibrated"}),
-}
+#: What the estimator knows in the Robustness section's comparison (issue 9 part 3); the
+#: first is the section's main table (``realistic_runner.KNOWLEDGE``).
+ROBUSTNESS_CONFIGS: dict = realistic_runner.KNOWLEDGE
 
 #: Fields of a realistic cell the Robustness section shows.
 ROBUSTNESS_FIELDS: tuple = ("accuracy", "ci95", "n", "share_classified", "bias_classes", "errors_2plus",
@@ -618,12 +610,7 @@ def _robustness_part(quick: bool, progress: bool, timing: dict) -> dict:
     _say(progress, f"robustness: {scn.name}, worlds {', '.join(scn.worlds())}, tracks {', '.join(scn.tracks)}")
     configs = []
     for name, (label, kw) in ROBUSTNESS_CONFIGS.items():
-        kw = dict(kw)
-        if kw.get("profile_options") == "hold":
-            opts = {**hold_options(realistic_runner.catalogue(scn)[0]), "absolute_travel": "world"}
-            if "contact_length" in kw:
-                opts["contact_length"] = kw.pop("contact_length")
-            kw["profile_options"] = opts
+        kw = realistic_runner.knowledge_run_args(name, scn)
         _say(progress, f"robustness: what the estimator knows: {name}")
         res = realistic_runner.run(scn, progress=progress, **kw)
         pooled = []

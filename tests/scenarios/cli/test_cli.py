@@ -222,3 +222,31 @@ def test_validate_exits_1_when_a_scored_target_fails(tmp_path, capsys, monkeypat
     assert (rc, err) == (code, "")
     assert out.splitlines()[0] == ("PASS" if passed else "FAIL")
     assert json.loads((tmp_path / "o" / "fakescn.json").read_text()) == {"passed": passed}
+
+
+def test_validate_knowledge_reaches_the_realistic_runner(tmp_path, capsys, monkeypatch):
+    """--knowledge hands the realistic runner the arguments of realistic_runner.KNOWLEDGE
+    (hold: the real-bike options with each world's travel sensors; calibrated: also the
+    calibrated vehicle and the fitted contact length); other kinds refuse it."""
+    from roadclass.scenarios.validation import realistic_runner, runners
+
+    seen = {}
+
+    def fake_run(cfg, seeds=None, out=None, progress=True, quick=False, **kw):
+        seen.update(kw)
+        return _FakeResult(True)
+
+    fake = types.ModuleType("fake_realistic_for_tests")
+    fake.run = fake_run
+    monkeypatch.setitem(sys.modules, fake.__name__, fake)
+    monkeypatch.setitem(runners.RUNNERS, "realistic", f"{fake.__name__}:run")
+    rc, _, err = _run(["validate", "realistic", "--knowledge", "calibrated", "--out", tmp_path], capsys)
+    assert (rc, err) == (0, "")
+    assert seen["vehicle_knowledge"] == "calibrated" and seen["profile_options"]["contact_length"] == "fitted"
+    assert seen["profile_options"]["absolute_travel"] == "world" and seen["profile_options"]["validity"]
+    seen.clear()
+    assert _run(["validate", "realistic", "--knowledge", "nominal", "--out", tmp_path], capsys)[0] == 0
+    assert seen == {}
+    rc, _, err = _run(["validate", "curvy_road", "--knowledge", "hold", "--out", tmp_path], capsys)
+    assert rc == 2 and "--knowledge applies to realistic scenarios only" in _one_error_line(err)
+    assert set(realistic_runner.KNOWLEDGE) == {"nominal", "hold", "calibrated"}
