@@ -234,6 +234,9 @@ def profile_params(ctx: Context) -> ProfileParams:
     contact length when given (a fitted one: ``roadclass calibrate``)."""
     o = ctx.options
     sensors = tuple(c for c in ctx.channels if c != "speed")
+    defl = tuple(c for c in sensors if c in ("defl_front", "defl_rear"))
+    if getattr(o, "profile_sensors", "all") == "auto" and defl:
+        sensors = defl  # the deflections alone held up best (AnalyzeOptions.profile_sensors)
     variant = o.variant
     if variant == "auto":  # ml with deflections, robust for an IMU alone (AnalyzeOptions.variant)
         variant = "ml" if any(c in ("defl_front", "defl_rear") for c in sensors) else "robust"
@@ -309,7 +312,8 @@ def _profile_describe(ctx: Context) -> dict:
     if not ctx.channels:
         return {"variant": ctx.options.variant, "buffer_s": ctx.options.buffer_s, "vehicle": ctx.vehicle.to_dict()}
     p = profile_params(ctx)
-    d = {"variant": p.variant, "buffer_s": ctx.options.buffer_s, "vehicle": ctx.vehicle.to_dict()}
+    d = {"variant": p.variant, "sensors": list(p.sensors), "buffer_s": ctx.options.buffer_s,
+         "vehicle": ctx.vehicle.to_dict()}
     if getattr(ctx.options, "hold", False):
         d["hold"] = {"validity": list(p.validity), "contact_length_m": p.contact_length, "line_mask": p.line_mask,
                      "absolute_travel": p.absolute_travel, "bounds": p.bounds}

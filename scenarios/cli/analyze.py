@@ -28,6 +28,9 @@ def add_arguments(parser) -> None:
     a.add_argument("--variant", default="auto",
                    help="profile estimator variant (estimators.profile.VARIANTS) or auto (default: ml with "
                         "deflection sensors, robust for an IMU alone)")
+    a.add_argument("--profile-sensors", default="auto", dest="profile_sensors", choices=("auto", "all"),
+                   help="vibration channels of the profile estimator: auto (default: the spring deflections if the "
+                        "log has any, else the IMU) or all the log has")
     a.add_argument("--no-hold", action="store_false", dest="hold",
                    help="the paper's linear-world estimator: no validity checks, lower bounds, tyre contact "
                         "filter or line mask (default: the real-bike options)")
@@ -74,7 +77,8 @@ def run(args) -> int:
             truth = load_truth(args.truth)
         contact = (args.contact_length / 1000.0 if args.contact_length is not None
                    else vehicle_contact_length(args.vehicle))
-        opts = AnalyzeOptions(variant=args.variant, hold=args.hold, contact_length=contact, buffer_s=args.buffer_s, chunk_s=args.chunk_s,
+        opts = AnalyzeOptions(variant=args.variant, hold=args.hold, profile_sensors=args.profile_sensors,
+                              contact_length=contact, buffer_s=args.buffer_s, chunk_s=args.chunk_s,
                               timestamps=not args.no_timestamps, slope_source=args.slope_source)
         prof = analyze_log(args.log, vehicle=vehicle, channel_map=_channel_map_arg(args.map), options=opts,
                            truth=truth, progress=not args.quiet, dbc=args.dbc)

@@ -29,6 +29,9 @@ def add_arguments(parser) -> None:
     a.add_argument("--variant", default="auto",
                    help="profile estimator variant or auto (default: ml with deflection sensors, robust for an IMU "
                         "alone)")
+    a.add_argument("--profile-sensors", default="auto", dest="profile_sensors", choices=("auto", "all"),
+                   help="vibration channels of the profile estimator: auto (default: the spring deflections if the "
+                        "log has any, else the IMU) or all the log has")
     a.add_argument("--no-hold", action="store_false", dest="hold",
                    help="the paper's linear-world estimator (default: the real-bike options)")
     a.add_argument("--buffer-s", type=float, default=1.0, dest="buffer_s", help="buffer length [s] (default 1)")
@@ -54,7 +57,8 @@ def run(args) -> int:
         if args.map:
             cmap = args.map[0] if len(args.map) == 1 and args.map[0].lower().endswith(".toml") else list(args.map)
         groups = [single_group(args.logs, vehicle=args.vehicle, dbc=args.dbc, channel_map=cmap, bike=args.bike)]
-    opts = AnalyzeOptions(variant=args.variant, hold=args.hold, buffer_s=args.buffer_s,
+    opts = AnalyzeOptions(variant=args.variant, hold=args.hold, profile_sensors=args.profile_sensors,
+                          buffer_s=args.buffer_s,
                           timestamps=not args.no_timestamps)
     workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
     res = run_fleet(groups, args.out, options=opts, workers=workers, scheduler=args.scheduler,

@@ -127,6 +127,13 @@ class AnalyzeOptions:
         with their reason and keep a lower bound ("at least F") from the deflections,
         the tyre's contact filter, the spectral line mask; the travel convention is
         told from the signals.  False: the paper's linear-world estimator.
+    profile_sensors : str
+        Which of the log's vibration channels the profile estimator uses: ``"auto"``
+        (default) -- the spring deflections when the log has any, else the IMU
+        (``acc_body``, ``pitch_rate``); ``"all"`` -- every one the log has.  In the
+        reality twin's all-effects world (held-out seeds, calibrated) the deflections
+        alone were right for 94.5 % of the classified buffers, deflections + IMU for
+        88.5 % (``"ml"``): the IMU adds what is not the road (engine, gravity, friction).
     contact_length : float or None
         Tyre contact length for ``hold`` [m]; None (default): the vehicle's static
         contact length (``estimators.profile.tyre_contact_length``); ``roadclass
@@ -147,6 +154,7 @@ class AnalyzeOptions:
 
     variant: str = "auto"
     hold: bool = True
+    profile_sensors: str = "auto"
     contact_length: float | None = None
     buffer_s: float = 1.0
     fs: float = 100.0
@@ -158,6 +166,8 @@ class AnalyzeOptions:
     def __post_init__(self):
         if self.variant != "auto" and self.variant not in VARIANTS:
             raise ValueError(f"AnalyzeOptions.variant: unknown {self.variant!r}; valid: auto, {', '.join(VARIANTS)}")
+        if self.profile_sensors not in ("auto", "all"):
+            raise ValueError(f"AnalyzeOptions.profile_sensors: must be 'auto' or 'all', got {self.profile_sensors!r}")
         if not isinstance(self.hold, bool):
             raise ValueError(f"AnalyzeOptions.hold: must be a bool, got {self.hold!r}")
         if self.contact_length is not None:

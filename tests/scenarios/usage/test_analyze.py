@@ -619,3 +619,27 @@ def test_a_calibrated_contact_length_reaches_the_profile_estimator(ride_files, t
     veh.write_text("[vehicle]\nm_s = 283.0\n\n[estimator]\ncontact = 0.2\n")
     rc, _, err = _main(["analyze", short, "--vehicle", veh, "--out", tmp_path / "c", "--quiet"], capsys)
     assert rc == 2 and "unknown key(s) contact" in err and len(err.strip().splitlines()) == 1
+
+
+def test_profile_sensors_auto_takes_the_deflections_when_the_log_has_both(tmp_path):
+    """A log with deflections and IMU: ``profile_sensors="auto"`` runs the profile
+    estimator on the deflections (variant auto -> ml), ``"all"`` on all four; an IMU
+    alone gets the robust variant."""
+    rng = np.random.default_rng(5)
+    n = 6000
+    t = np.arange(n) / 100.0
+    sig = {"time": t, "speed": np.full(n, 12.0), "defl_front": 1e-3 * rng.standard_normal(n),
+           "defl_rear": 1e-3 * rng.standard_normal(n), "acc_body": 0.3 * rng.standard_normal(n),
+           "pitch_rate": 0.02 * rng.standard_normal(n)}
+    log = tmp_path / "both.csv"
+    write_csv(log, sig)
+    prof = analyze_log(log, options=AnalyzeOptions()).to_dict()["estimators"]["profile"]
+    assert (prof["variant"], prof["sensors"]) == ("ml", ["defl_front", "defl_rear"])
+    prof = analyze_log(log, options=AnalyzeOptions(profile_sensors="all")).to_dict()["estimators"]["profile"]
+    assert prof["sensors"] == ["defl_front", "defl_rear", "acc_body", "pitch_rate"]
+    imu = tmp_path / "imu.csv"
+    write_csv(imu, {k: v for k, v in sig.items() if not k.startswith("defl")})
+    prof = analyze_log(imu, options=AnalyzeOptions()).to_dict()["estimators"]["profile"]
+    assert (prof["variant"], prof["sensors"]) == ("robust", ["acc_body", "pitch_rate"])
+    with pytest.raises(ValueError, match="profile_sensors"):
+        AnalyzeOptions(profile_sensors="imu")
