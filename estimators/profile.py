@@ -124,10 +124,15 @@ errors of 2+ classes), ``"ml"``: deflections -- ideal 99.8 % / 100 % / 0 -> 98.3
 0, contact patch 73.8 -> 99.0 %, lift-off 82.9 -> 98.5 %, end stops 96.6 -> 98.3 %, all
 effects 64.5 % / 100 % / 29 -> 95.2 % / 87 % / 0; IMU -- end stops 84.3 % / 20 -> 98.4 % /
 0, engine vibration 79.5 % / 181 -> 89.8 % / 1, all 50.5 % / 118 -> 81.1 % / 2 (90 %
-classified).  Issue 9's targets (all effects >= 97 %, >= 90 % of the distance) are not
-met: the remaining errors of "all" read one class smoother on B-E (the nominal
-vehicle without the payload, friction), and the checks reject G/H and the rough
-classes at speed (the spring at top-out or full travel), ~11-13 % of the distance.
+classified).  With the vehicle and the contact length calibrated on tuning seed 9201
+(``estimators.calibrate``, :func:`fit_contact_length`; ``roadclass validate realistic
+--knowledge calibrated``), ``"ml"``, deflections: ideal 99.8 %, each effect alone
+97.0 % (sensor errors) ... 99.9 %, all effects 94.5 % / 87 % (+ 12 % with a lower
+bound, 449 of 455 held) / 0.  Issue 9's all-effects targets (>= 97 %, >= 90 % of the
+distance) are not met: the remaining errors read one class smoother on B-E (the
+potentiometers' causal filter and fork friction), and the checks reject G/H and the
+rough classes at speed (the spring at top-out or full travel), ~11-13 % of the
+distance, which keeps a lower bound.
 
 "No data" in a band: no usable bin inside the band edges n_c/√2 ... n_c√2 (for the
 paper variant: no bin with f > 0 at all).  A buffer with fewer than ``min_bands``
@@ -1349,8 +1354,10 @@ def hold_options(vehicle: VehicleParams, absolute_travel: bool | str = False, **
     """The ``ProfileParams`` fields for a real bike (issue 9 part 3): the tyre's contact
     filter of ``vehicle`` (:func:`tyre_contact_length`, ``tyre``: its radii), every
     validity check and the spectral-line mask.  ``absolute_travel``: the deflection
-    channels carry absolute travel (a potentiometer).  Not the default: the paper's
-    linear world has point contact and no travel limits (see the module docstring)."""
+    channels carry absolute travel (a potentiometer; ``"auto"``: told per buffer).  Not
+    ``ProfileParams``' default, which is the paper's linear world (point contact, no
+    travel limits; see the module docstring), but ``roadclass analyze``'s
+    (``AnalyzeOptions.hold``)."""
     return {"contact_length": tyre_contact_length(vehicle, **tyre), "validity": VALIDITY_CHECKS,
             "absolute_travel": absolute_travel if absolute_travel == "auto" else bool(absolute_travel),
             "line_mask": True}
