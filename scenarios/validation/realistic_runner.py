@@ -691,7 +691,7 @@ def _resolve(config) -> RealisticScenario:
 
 def run(config, seeds=None, out=None, progress=True, *, quick=False, worlds=None,
         profile_options: dict | None = None, vehicle_knowledge: str = "nominal",
-        calibration_seed: int | None = None) -> RealisticValidation:
+        calibration_seed: int | None = None, calibration_scenario=None) -> RealisticValidation:
     """Run the realistic scenario family.
 
     Parameters
@@ -718,6 +718,9 @@ def run(config, seeds=None, out=None, progress=True, *, quick=False, worlds=None
         docstring): ``"nominal"`` (default), ``"calibrated"`` or ``"oracle"``.
     calibration_seed : int, optional
         Seed of the calibration ride for ``"calibrated"`` (default the first tuning seed).
+    calibration_scenario : dict or RealisticScenario, optional
+        The scenario whose rides calibrate (default ``config``): a run of a cut-down
+        scenario (the report's) still calibrates on the full one's rides.
     """
     t_start = time.perf_counter()
     full = _resolve(config)
@@ -742,7 +745,8 @@ def run(config, seeds=None, out=None, progress=True, *, quick=False, worlds=None
         t0 = time.perf_counter()
         for world in names:
             # the calibration ride: the full scenario's ramp (seed not a validation seed)
-            v_est, info = estimator_vehicle(full, world, vehicle_knowledge, calibration_seed, Path(tmp), seeds)
+            v_est, info = estimator_vehicle(full if calibration_scenario is None else _resolve(calibration_scenario),
+                                            world, vehicle_knowledge, calibration_seed, Path(tmp), seeds)
             models[world] = FullVehicleModel(v_est)
             if vehicle_knowledge != "nominal":
                 calibration[world] = info

@@ -574,14 +574,16 @@ def _hills_part(seeds, quick: bool, progress: bool, checks: list, timing: dict) 
 # ---------------------------------------------------------------------------- robustness
 def robustness_scenario(quick: bool) -> realistic_runner.RealisticScenario:
     """The realistic run of the report: the scenario's quick subset (``quick``), or that
-    subset with every effect of the scenario alone on the constant-speed track with every
-    variant of the scenario (the default report; 28 s against the quick subset's 17 s, measured
-    on two shared cores)."""
+    subset with every effect of the scenario alone on the constant-speed track, at the
+    scenario's full constant-speed ride length (30 s a class: 240 buffers a cell of one
+    seed, where the quick subset's 6 s give 48), with every variant of the scenario (the
+    default report)."""
     full = realistic_runner.RealisticScenario.from_config(load_scenario(SCENARIOS["robustness"]))
     sub = full.quick_subset()
     if quick:
         return sub
-    return dataclasses.replace(sub, effects=full.effects, tracks=("constant",), variants=full.variants)
+    return dataclasses.replace(sub, effects=full.effects, tracks=("constant",), variants=full.variants,
+                               constant=full.constant)
 
 
 def pool_tracks(rows: list) -> dict:
@@ -611,6 +613,8 @@ def _robustness_part(quick: bool, progress: bool, timing: dict) -> dict:
     configs = []
     for name, (label, kw) in ROBUSTNESS_CONFIGS.items():
         kw = realistic_runner.knowledge_run_args(name, scn)
+        if kw.get("vehicle_knowledge") == "calibrated":  # on the full scenario's rides, not the cut-down ones
+            kw["calibration_scenario"] = load_scenario(SCENARIOS["robustness"])
         _say(progress, f"robustness: what the estimator knows: {name}")
         res = realistic_runner.run(scn, progress=progress, **kw)
         pooled = []
@@ -715,8 +719,10 @@ def robustness_finding(rob: dict) -> str | None:
 def robustness_knowledge_finding(rob: dict) -> str | None:
     """The summary's line on what the estimator's knowledge buys (``ROBUSTNESS_CONFIGS``):
     for the last configuration (the most the estimator knows) against the first, the
-    all-effects world's best variant (first sensor set) and the ideal world, with the
-    issue's targets (``targets.REALISTIC``).  None without configurations."""
+    all-effects world and the ideal world with the variant ``analyze`` picks for the first
+    sensor set (``"ml"`` with deflections, ``"robust"`` for the IMU; the best one when the
+    run lacks it), with the issue's targets (``targets.REALISTIC``).  None without
+    configurations."""
     cfgs = rob.get("configs") or []
     if len(cfgs) < 2 or realistic_runner.WORLD_ALL not in rob["worlds"]:
         return None
@@ -731,10 +737,14 @@ def robustness_knowledge_finding(rob: dict) -> str | None:
         v = max(cs, key=lambda k: -1.0 if cs[k]["accuracy"] is None else cs[k]["accuracy"])
         return v, cs[v]
 
-    v0, a0 = best(first, realistic_runner.WORLD_ALL)
-    v1, a1 = best(last, realistic_runner.WORLD_ALL)
+    v0 = v1 = "ml" if sname == "deflections" else "robust"  # the variant analyze picks (variant "auto")
+    if v0 not in rob["variants"]:
+        v0, _ = best(first, realistic_runner.WORLD_ALL)
+        v1, _ = best(last, realistic_runner.WORLD_ALL)
+    a0, a1 = cells(first, realistic_runner.WORLD_ALL)[v0], cells(last, realistic_runner.WORLD_ALL)[v1]
     t = targets.REALISTIC
-    txt = (f"What the estimator knows, all effects together (sensors '{sname}', best variant): "
+    txt = (f"What the estimator knows, all effects together (sensors '{sname}', the variant analyze picks, "
+           f"n = {a1['n']} buffers): "
            f"'{first['name']}' {_pct(a0['accuracy'])} ('{v0}', {_pct(a0['share_classified'])} classified) -> "
            f"'{last['name']}' {_pct(a1['accuracy'])} ('{v1}', {_pct(a1['share_classified'])} classified"
            + (f" + {_pct(a1['share_bounded'])} bounded, {a1['bounds']['right']} of {a1['bounds']['n']} bounds held"

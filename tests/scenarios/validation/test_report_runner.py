@@ -233,6 +233,7 @@ def test_knowledge_finding_compares_the_first_and_last_configuration_with_the_ta
                      bounds={"n": 50, "right": 49}, errors_2plus=0)
     rob["configs"] = [{"name": "nominal", "pooled": rob["pooled"]}, {"name": "calibrated", "pooled": better}]
     text = report_runner.robustness_knowledge_finding(rob)
+    assert "the variant analyze picks, n = 100 buffers" in text
     assert "'nominal' 50.00 % ('ml', 90.00 % classified) -> 'calibrated' 98.00 % ('ml', 91.00 % classified" in text
     assert "+ 8.00 % bounded, 49 of 50 bounds held, 0 error(s)" in text
     assert f">= {100 * targets.REALISTIC['all_accuracy']:.2f} % right" in text and "-- met" in text
@@ -287,7 +288,8 @@ def test_robustness_run_of_the_report():
     assert list(quick.tracks) == full["tracks"]
     default = report_runner.robustness_scenario(quick=False)
     assert list(default.effects) == full["effects"] and list(default.variants) == full["variants"]
-    assert default.tracks == ("constant",) and default.constant == quick.constant  # the quick ride lengths
+    assert default.tracks == ("constant",)
+    assert default.constant == report_runner.realistic_runner.RealisticScenario.from_config(full).constant
 
 
 @pytest.mark.slow
