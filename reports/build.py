@@ -542,8 +542,9 @@ def _knowledge_tables(rob: dict) -> list:
                 "(\"at least F\"), counted as bounded, not as classified.", "note")]
     cal = next((c["calibration"] for c in cfgs if c.get("calibration")), {})
     if cal:
-        out.append(Para("Calibration per world (ramp ride of tuning seed " +
-                        ", ".join(sorted({str(v["seed"]) for v in cal.values()})) + "): " + "; ".join(
+        out.append(Para("Calibration per world (tuning seed " +
+                        ", ".join(sorted({str(v["seed"]) for v in cal.values()})) + ": the payload from its ramp "
+                        "ride, the contact length from its ramp and constant-speed rides): " + "; ".join(
                             f"{w}: payload {v['payload_kg']:+.1f} kg, contact length "
                             + ("–" if v["contact_length_m"] is None else f"{1e3 * v['contact_length_m']:.0f} mm")
                             for w, v in cal.items()) + ".", "note"))
