@@ -503,6 +503,14 @@ def _robustness(data: dict) -> Section | None:
                             note="Accuracy (points against 'ideal'), share of the distance classified and bias per "
                                  "world and variant; 'k × 2+': k buffers off by two classes or more."))
     blocks += _knowledge_tables(rob)
+    if rob.get("targets"):
+        n_met = sum(t["passed"] is True for t in rob["targets"])
+        blocks.append(Table(f"Issue 9's targets (ours for the IMU), configuration '{rob['configs'][-1]['name']}': "
+                            f"{n_met} of {len(rob['targets'])} met", ["Item", "Ours", "Target", "Verdict", "Note"],
+                            [[t["item"], t["ours"], t["threshold"], _verdict(t["passed"]), t.get("note", "")]
+                             for t in rob["targets"]], verdict_col=3,
+                            note="Targets of scenarios/validation/targets.py (REALISTIC, REALISTIC_IMU) on this "
+                                 "run's cells; no test holds them while they are not reached."))
     trows = []
     for r in rob["rows"]:
         trows.append([r["world"], r["track"], f"'{r['variant']}'", r["sensor_set"], _pc(r["accuracy"], 1),

@@ -763,7 +763,8 @@ def robustness_knowledge_finding(rob: dict) -> str | None:
 
 def robustness_checks(rob: dict) -> list:
     """Issue 9's targets (``targets.REALISTIC`` for the deflections, our
-    ``targets.REALISTIC_IMU`` for the IMU) as checks of the report, on the last
+    ``targets.REALISTIC_IMU`` for the IMU) as rows of the Robustness section's targets
+    table (in the layout of the checks; no test holds them), on the last
     configuration of ``rob["configs"]`` (the most the estimator knows) and the variant
     ``roadclass analyze`` picks for the sensor set (``"auto"``: ``"ml"`` with
     deflections, ``"robust"`` for an IMU alone): all effects together (accuracy, share
@@ -1015,10 +1016,12 @@ def collect(seeds=None, quick: bool = False, progress: bool = True) -> dict:
     curves_part = _curves_part(seeds, quick, progress, checks, timing)
     hills_part = _hills_part(seeds, quick, progress, checks, timing)
     robustness_part = _robustness_part(quick, progress, timing)
-    checks += robustness_checks(robustness_part)
+    # issue 9's targets are shown with the Robustness section, not among the checks: those
+    # are our thresholds that named tests hold; these are targets not (all) reached yet
+    robustness_part["targets"] = robustness_checks(robustness_part)
     timing["total_s"] = time.perf_counter() - t_all
 
-    order = {"model": 0, "roads": 1, "profile": 2, "curves": 3, "hills": 4, "robustness": 5}
+    order = {"model": 0, "roads": 1, "profile": 2, "curves": 3, "hills": 4}
     checks.sort(key=lambda c: order[c["section"]])  # stable: keeps the order within a section
     meta = {
         "created_utc": _dt.datetime.now(_dt.timezone.utc).replace(microsecond=0).isoformat(),

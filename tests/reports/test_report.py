@@ -320,3 +320,24 @@ def test_knowledge_tables_compare_what_the_estimator_knows():
     assert row[2:] == ["50.0 %", "88 %", "93.8 %", "75 % + 12 % (15/16 held)"]
     text = " ".join(getattr(b, "text", "") for b in sec.blocks)
     assert "payload +74.5 kg, contact length 215 mm" in text and "tuning seed 9201" in text
+
+
+def test_the_robustness_targets_table_gives_each_target_its_verdict():
+    """``robustness.targets`` (report_runner.robustness_checks) as one table with the
+    verdicts, and the number met in its title; the summary's checks stay those of tests."""
+    from roadclass.reports.build import FAIL, PASS
+    data = fixture_data()
+    rob = data["robustness"]
+    rob["configs"] = [{"name": "nominal", "label": "n", "pooled": rob["pooled"], "calibration": {}, "wall_time_s": 1.0},
+                      {"name": "calibrated", "label": "c", "pooled": rob["pooled"], "calibration": {},
+                       "wall_time_s": 1.0}]
+    rob["targets"] = [{"section": "robustness", "item": "all effects: accuracy ('calibrated', 'ml', deflections)",
+                       "ours": "94.50 %", "paper": "-", "threshold": ">= 97.00 %", "passed": False, "source": "x",
+                       "note": ""},
+                      {"section": "robustness", "item": "ideal world: accuracy ('calibrated', 'ml', deflections)",
+                       "ours": "99.80 %", "paper": "-", "threshold": ">= 99.50 %", "passed": True, "source": "x",
+                       "note": ""}]
+    (t,) = [t for t in _tables(_section(data, "robustness")) if t.title.startswith("Issue 9's targets")]
+    assert t.title.endswith("configuration 'calibrated': 1 of 2 met")
+    assert [r[3] for r in t.rows] == [FAIL, PASS] and t.rows[0][:3] == [rob["targets"][0]["item"], "94.50 %",
+                                                                        ">= 97.00 %"]

@@ -195,7 +195,8 @@ def test_mf4_log(ride_files, tmp_path):
     log, truth = ride_files
     sig = read_log(log)
     mf4 = write_mf4(tmp_path / "ride.mf4", sig)
-    assert cli_main_quiet(["analyze", mf4, "--truth", truth, "--out", tmp_path / "o", "--quiet"]) == 0
+    # the linear world's round trip (as test_round_trip_road_classes): the paper's estimator
+    assert cli_main_quiet(["analyze", mf4, "--truth", truth, "--out", tmp_path / "o", "--quiet", "--no-hold"]) == 0
     p = json.loads((tmp_path / "o" / "usage_profile.json").read_text())
     assert p["source"]["format"] == "mf4"
     for c, row in p["truth"]["road_class_distance_m"].items():
