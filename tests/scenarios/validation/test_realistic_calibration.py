@@ -17,6 +17,7 @@ def calibrated():
                vehicle_knowledge="calibrated")
 
 
+@pytest.mark.slow
 def test_calibrated_run_fits_the_payload_on_a_tuning_seed(calibrated):
     scn = RealisticScenario.from_config(load_scenario("realistic"))
     cal = calibrated.calibration["all"]
@@ -30,6 +31,7 @@ def test_calibrated_run_fits_the_payload_on_a_tuning_seed(calibrated):
     assert "estimator's vehicle in all" in calibrated.summary()
 
 
+@pytest.mark.slow
 def test_nominal_is_the_default_and_its_output_has_no_calibration():
     res = run(load_scenario("realistic"), progress=False, quick=True, worlds=["ideal"])
     assert res.vehicle_knowledge == "nominal" and res.calibration == {}

@@ -152,6 +152,7 @@ def quick():
     return run(load_scenario("realistic"), quick=True, progress=False)
 
 
+@pytest.mark.slow
 def test_quick_run_has_every_cell_and_field(quick):
     scn = quick.scenario
     assert scn.worlds() == ["ideal", "contact_patch", "lift_off", "all"]
@@ -174,6 +175,7 @@ def test_quick_run_has_every_cell_and_field(quick):
     assert "contact_patch" in quick.summary() and "track constant" in quick.summary()
 
 
+@pytest.mark.slow
 def test_quick_run_distances_add_up(quick):
     e = TwinParams().tyre.speed_radius_error  # the all-effects world's wheel speed reads 1 + e high
     for r in quick.rows:
@@ -187,6 +189,7 @@ def test_quick_run_distances_add_up(quick):
         assert sum(dm["per_class_true"].values()) == pytest.approx(dm["true"], rel=1e-12)
 
 
+@pytest.mark.slow
 def test_quick_run_ideal_world_reads_the_classes(quick):
     """The ideal twin on the constant-speed roads: every class driven is read (the
     linear world the estimator was built on)."""
@@ -256,6 +259,7 @@ def test_ideal_twin_scores_as_the_linear_world(tmp_path):
     assert (row["n"], row["accuracy"]) == (twin["n"], twin["accuracy"])
 
 
+@pytest.mark.slow
 def test_hold_options_with_the_worlds_travel_sensors_give_bounds():
     """``profile_options`` with ``absolute_travel = "world"``: each world's deflection
     channels as its sensors give them (the all-effects world: absolute travel).  The
