@@ -12,6 +12,7 @@ venv: $(STAMP)
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --no-compile --disable-pip-version-check -e '.[dev]'
+	$(PY) -m compileall -q -j 0 $(VENV)/lib >/dev/null  # the byte code on every core (pip compiles on one)
 	touch $(STAMP)
 
 # make test: the fast set on both cores (< 3 min on a fresh machine, install included);

@@ -367,6 +367,7 @@ def table1_measured():
     return {conv: table1_iri(conv, seeds) for conv in ("paper", "iso")}
 
 
+@pytest.mark.slow
 def test_table1_paper_convention(table1_measured):
     """The paper's Table 1 within 5 % with the paper's amplitudes (Eq. 14, half the ISO
     PSD).  Measured (seeds 31-34): 1.54, 3.09, 6.18, 12.35, 24.7, 49.4, 98.8, 197.6,
@@ -379,6 +380,7 @@ def test_table1_paper_convention(table1_measured):
         assert measured[road_class] == pytest.approx(random_road_iri(road_class, "paper"), rel=0.01)
 
 
+@pytest.mark.slow
 def test_table1_iso_convention_is_sqrt2_larger(table1_measured):
     """With ISO 8608's one-sided PSD (A_i = sqrt(2 G dn)) every value is sqrt(2) times
     Table 1, within 5 %; per class the two conventions differ by exactly sqrt(2)

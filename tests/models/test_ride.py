@@ -199,6 +199,7 @@ def default_ride():
     return spec, virtual_ride(spec)
 
 
+@pytest.mark.slow
 def test_default_ride_mixes_all_of_it(default_ride):
     spec, vr = default_ride
     sig, tr = vr.signals, vr.truth

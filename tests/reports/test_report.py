@@ -183,6 +183,7 @@ def test_build_does_not_change_its_input(built):
 REPORT_MODULES = ("blocks", "build", "figures", "html", "pdf", "usage")
 
 
+@pytest.mark.slow
 def test_reports_import_no_simulation_code():
     """docs/ARCHITECTURE.md: reports renders results; it imports nothing of models, estimators or
     scenarios -- neither in the source nor at run time."""

@@ -71,6 +71,7 @@ def _kurtosis(x):
     return float(np.mean(x**4) / np.mean(x**2) ** 2)
 
 
+@pytest.mark.slow
 def test_laplace_road_is_heavy_tailed_and_keeps_the_class_on_average():
     # a Gaussian scale mixture with gamma(k) variance has kurtosis 3 (1 + 1 / k): 6 for
     # the Laplace road (k = 1), about 3 for large k; the short-wave increments show it

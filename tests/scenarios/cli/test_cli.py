@@ -174,6 +174,7 @@ def test_command_help_imports_no_numerical_library(command):
     assert not any(loaded.values()), loaded
 
 
+@pytest.mark.slow
 def test_the_probe_sees_an_import():
     """The import check can fail: running a command's library code loads numpy."""
     loaded = _modules_after("import roadclass.scenarios.validation.runners as r\nr.runner('profile')")

@@ -577,6 +577,7 @@ def test_a_new_estimator_is_one_registry_entry(clean, tmp_path, monkeypatch):
 
 
 # ------------------------------------------------------------------ imports of analyze
+@pytest.mark.slow
 def test_analyze_without_truth_imports_no_plotting_and_no_ride_models(clean, tmp_path):
     """`roadclass analyze` imports only what it needs (issue 11, Speed): the usage page is
     hand-written SVG (no matplotlib) and the ride models of the truth comparison (with

@@ -70,6 +70,7 @@ def test_curvy_road_noise_and_bias_reported(curvy):
         assert t["measured"] < targets.CURVES_NOISY[t["name"]], t
 
 
+@pytest.mark.slow
 def test_mountain_road_all_targets_pass(mountain):
     failed = [t for t in mountain["targets"] if not t["passed"]]
     assert not failed, failed

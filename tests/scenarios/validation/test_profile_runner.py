@@ -54,6 +54,7 @@ def test_accuracy_on_shaping_filter_roads():
     assert res.variants["ml"]["accuracy"] >= targets.SHAPING_FILTER_ML_ACCURACY
 
 
+@pytest.mark.slow
 def test_distance_per_class_estimate_vs_truth(rides):
     _, res = pooled(rides, "ml", 1.0)
     for r in res:
@@ -74,6 +75,7 @@ def test_cli_validate_writes_labelled_json(tmp_path, capsys):
     assert np.array(agg["confusion"]).shape == (8, 8) and 0 <= agg["ci95"][0] <= agg["accuracy"] <= agg["ci95"][1]
 
 
+@pytest.mark.slow
 def test_cli_sweep_buffer(tmp_path):
     assert main(["sweep-buffer", "--seed", "201", "--buffers", "0.5", "2", "--variant", "ml", "--out",
                  str(tmp_path), "--quiet"]) == 0
