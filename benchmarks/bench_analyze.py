@@ -208,6 +208,8 @@ def estimator_row(sig: dict, hours: float = 1.0, repeat: int = 3) -> dict:
     from roadclass.estimators.curves import CurveEstimator
     from roadclass.estimators.hilliness import HillinessEstimator
     from roadclass.estimators.profile import ProfileEstimator
+    from roadclass.estimators.registry import Context, profile_params
+    from roadclass.models.vehicle import VehicleParams
     from roadclass.scenarios.usage.analyze import FEED_S, AnalyzeOptions
 
     opts = AnalyzeOptions()
@@ -217,9 +219,14 @@ def estimator_row(sig: dict, hours: float = 1.0, repeat: int = 3) -> dict:
     big["time"] = np.arange(n) / opts.fs
     step = int(round(FEED_S * opts.fs))
 
+    # the profile estimator as analyze runs it on this log (registry.profile_params: variant
+    # auto -> ml on the deflections, the real-bike options of the default vehicle)
+    ctx = Context(options=opts, vehicle=VehicleParams(), channels=("speed", "defl_front", "defl_rear"),
+                  requirement=None, reason="")
+    params = profile_params(ctx)
+
     def once():
-        ests = [ProfileEstimator(variant=opts.variant, buffer_s=opts.buffer_s, fs=opts.fs), CurveEstimator(),
-                HillinessEstimator()]
+        ests = [ProfileEstimator(params), CurveEstimator(), HillinessEstimator()]
         for a in range(0, n, step):
             for est in ests:
                 est.update({c: big[c][a:a + step] for c in est.channels})
@@ -237,7 +244,7 @@ def estimator_row(sig: dict, hours: float = 1.0, repeat: int = 3) -> dict:
     return {"name": f"estimators alone, {hours:g} h of the default ride: real time / wall time", "goal": "estimators",
             "ratio": real / wall, "fast_s": wall, "reference_s": real,
             "note": f"best of {repeat}: {wall:.3f} s (runs {', '.join(f'{w:.3f}' for w in walls)} s), fed in "
-                    f"{FEED_S:g} s pieces"}
+                    f"{FEED_S:g} s pieces; profile variant {params.variant!r}, validity {len(params.validity)} checks"}
 
 
 def run(repeat: int = 2) -> list[dict]:
