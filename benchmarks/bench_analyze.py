@@ -49,7 +49,7 @@ CLI_REPEAT = 3
 _ROOT = Path(__file__).resolve().parents[1]
 
 GOALS = {
-    "estimators": Goal(measures="1 h of log / wall time of the three estimators alone (profile \"robust\", curves, "
+    "estimators": Goal(measures="1 h of log / wall time of the three estimators alone (profile as analyze runs it on deflections, curves, "
                                 "hilliness on the slope channel) on the default ride's arrays, fed as analyze feeds them "
                                 "(FEED_S pieces), best of 3",
                        bound=1e4, why="issue 11, Speed: the estimator side's share of the 1e4x goal (the reading "
