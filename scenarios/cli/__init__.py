@@ -18,7 +18,7 @@ import importlib
 import os
 import sys
 
-__all__ = ["COMMANDS", "DESCRIPTION", "build_parser", "command_module", "main"]
+__all__ = ["COMMANDS", "DESCRIPTION", "build_parser", "command_module", "add_profile_arguments", "main"]
 
 DESCRIPTION = ("Road classification of motorcycles from onboard signals (ISO 8608 road classes, curves, "
                "hilliness): the validation testbench and the analysis of logs into usage profiles.")
@@ -64,6 +64,22 @@ class _VersionAction(argparse.Action):
             version = "unknown (not installed)"
         sys.stdout.write(f"roadclass {version}\n")
         parser.exit()
+
+
+def add_profile_arguments(parser) -> None:
+    """Add the profile estimator's options shared by ``analyze`` and ``fleet`` (--variant,
+    --profile-sensors, --no-hold, --buffer-s; ``AnalyzeOptions``) to ``parser``."""
+    a = parser
+    a.add_argument("--variant", default="auto",
+                   help="profile estimator variant (estimators.profile.VARIANTS) or auto (default: ml with "
+                        "deflection sensors, robust for an IMU alone)")
+    a.add_argument("--profile-sensors", default="auto", dest="profile_sensors", choices=("auto", "all"),
+                   help="vibration channels of the profile estimator: auto (default: the spring deflections if the "
+                        "log has any, else the IMU) or all the log has")
+    a.add_argument("--no-hold", action="store_false", dest="hold",
+                   help="the paper's linear-world estimator: no validity checks, lower bounds, tyre contact "
+                        "filter or line mask (default: the real-bike options)")
+    a.add_argument("--buffer-s", type=float, default=1.0, dest="buffer_s", help="buffer length [s] (default 1)")
 
 
 def command_module(name: str):

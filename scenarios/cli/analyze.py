@@ -10,6 +10,8 @@ outputs are still written).
 """
 from __future__ import annotations
 
+from roadclass.scenarios.cli import add_profile_arguments
+
 __all__ = ["add_arguments", "run"]
 
 
@@ -25,19 +27,10 @@ def add_arguments(parser) -> None:
     a.add_argument("--truth", help="truth file of a virtual ride: adds estimated vs true")
     a.add_argument("--no-timestamps", action="store_true", dest="no_timestamps",
                    help="privacy: leave every time stamp out of the usage profile (the paper, Sec. 7)")
-    a.add_argument("--variant", default="auto",
-                   help="profile estimator variant (estimators.profile.VARIANTS) or auto (default: ml with "
-                        "deflection sensors, robust for an IMU alone)")
-    a.add_argument("--profile-sensors", default="auto", dest="profile_sensors", choices=("auto", "all"),
-                   help="vibration channels of the profile estimator: auto (default: the spring deflections if the "
-                        "log has any, else the IMU) or all the log has")
-    a.add_argument("--no-hold", action="store_false", dest="hold",
-                   help="the paper's linear-world estimator: no validity checks, lower bounds, tyre contact "
-                        "filter or line mask (default: the real-bike options)")
+    add_profile_arguments(a)
     a.add_argument("--contact-length", type=float, dest="contact_length", metavar="MM",
                    help="tyre contact length for the real-bike options [mm] (default: the vehicle TOML's fitted "
                         "one from roadclass calibrate, else the vehicle's static contact length)")
-    a.add_argument("--buffer-s", type=float, default=1.0, dest="buffer_s", help="buffer length [s] (default 1)")
     a.add_argument("--slope-source", default="auto", dest="slope_source",
                    help="slope for the hilliness: channel (the log's slope), kalman (filter on accel_x) or "
                         "auto (default: channel if the log has one)")

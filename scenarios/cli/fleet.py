@@ -7,6 +7,8 @@ the same ``--out`` reuses every finished log.
 """
 from __future__ import annotations
 
+from roadclass.scenarios.cli import add_profile_arguments
+
 __all__ = ["add_arguments", "run"]
 
 
@@ -26,15 +28,7 @@ def add_arguments(parser) -> None:
     a.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler (tcp://host:8786) instead of a local cluster")
     a.add_argument("--no-timestamps", action="store_true", dest="no_timestamps",
                    help="privacy: no time stamps, dates or paths in the profiles (the paper, Sec. 7)")
-    a.add_argument("--variant", default="auto",
-                   help="profile estimator variant or auto (default: ml with deflection sensors, robust for an IMU "
-                        "alone)")
-    a.add_argument("--profile-sensors", default="auto", dest="profile_sensors", choices=("auto", "all"),
-                   help="vibration channels of the profile estimator: auto (default: the spring deflections if the "
-                        "log has any, else the IMU) or all the log has")
-    a.add_argument("--no-hold", action="store_false", dest="hold",
-                   help="the paper's linear-world estimator (default: the real-bike options)")
-    a.add_argument("--buffer-s", type=float, default=1.0, dest="buffer_s", help="buffer length [s] (default 1)")
+    add_profile_arguments(a)
     a.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
