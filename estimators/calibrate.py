@@ -107,7 +107,7 @@ from roadclass.models.constants import G_N
 from roadclass.estimators.profile import VALIDITY_CHECKS, ContactFit, ProfileParams, fit_contact_length
 from roadclass.models.vehicle import FullVehicleModel, VehicleParams
 
-__all__ = ["SpringSpec", "CalibrationOptions", "CalibrationResult", "calibrate", "catalogue_nominal",
+__all__ = ["SpringSpec", "CalibrationOptions", "CalibrationResult", "calibrate", "fit_contact", "catalogue_nominal",
            "load_nominal", "REQUIRED_CHANNELS"]
 
 #: Channels :func:`calibrate` needs.
@@ -516,6 +516,21 @@ def _buffers(signals: Mapping, opts: CalibrationOptions, sags: tuple):
     return mean, rate, used
 
 
+def fit_contact(logs, vehicle: VehicleParams, *, absolute_travel: bool, buffer_s: float = 1.0,
+                fs: float = 100.0) -> ContactFit | None:
+    """The tyre's effective contact length for the profile estimator of ``vehicle``
+    (``estimators.profile.fit_contact_length`` on the spring deflections with the
+    ``"ml"`` variant, every validity check and the line mask, as ``roadclass analyze``
+    runs it); None when no buffer of ``logs`` (one signal mapping or several) passes
+    the checks."""
+    cfg = ProfileParams(buffer_s=buffer_s, fs=fs, variant="ml", sensors=("defl_front", "defl_rear"),
+                        validity=VALIDITY_CHECKS, line_mask=True, absolute_travel=absolute_travel)
+    try:
+        return fit_contact_length(logs, cfg, FullVehicleModel(vehicle))
+    except ValueError:  # no buffer passes the estimator's checks: no contact length to fit
+        return None
+
+
 def calibrate(signals: Mapping[str, np.ndarray], nominal: VehicleParams | None = None, springs: dict | None = None,
               options: CalibrationOptions | None = None, **overrides) -> CalibrationResult:
     """Fit the payload of a ride from the sag of its travel sensors (module docstring).
@@ -618,14 +633,8 @@ def calibrate(signals: Mapping[str, np.ndarray], nominal: VehicleParams | None =
     except ValueError as exc:
         raise ValueError(f"calibrate: the fitted vehicle is implausible (payload {mass:+.1f} kg at "
                          f"{xp:.2f} m ahead of the rear axle): {exc}") from None
-    contact = None
-    if opts.contact:
-        cfg = ProfileParams(buffer_s=opts.buffer_s, fs=opts.fs, variant="ml", sensors=("defl_front", "defl_rear"),
-                            validity=VALIDITY_CHECKS, line_mask=True, absolute_travel=opts.absolute_travel)
-        try:
-            contact = fit_contact_length(signals, cfg, FullVehicleModel(vehicle))
-        except ValueError:  # no buffer passes the estimator's checks: no contact length to fit
-            contact = None
+    contact = (fit_contact(signals, vehicle, absolute_travel=opts.absolute_travel, buffer_s=opts.buffer_s, fs=opts.fs)
+               if opts.contact else None)
     return CalibrationResult(vehicle=vehicle, nominal=nominal, springs=dict(springs), static_travel=st,
                              static_travel_se=st_se, vibration_shift=shift, load_change=dW, load_change_se=dW_se,
                              payload_mass=mass, payload_mass_se=mass_se, payload_x_from_rear=xp, payload_x_se=xp_se,

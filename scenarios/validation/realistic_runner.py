@@ -38,7 +38,7 @@ exactly; a diagnostic bound, not what a user has).  ``profile_options`` may give
 uses (``estimators.profile.tyre_contact_length``; a payload lengthens the patch), or
 ``contact_length = "fitted"`` (with ``"calibrated"``): the tyre's effective contact length
 fitted on the calibration seed's ramp and constant-speed rides
-(``estimators.profile.fit_contact_length``, as ``roadclass calibrate`` does on its ride).
+(``estimators.calibrate.fit_contact``, as ``roadclass calibrate`` does on its ride).
 
 Measured once on the held-out seeds 9101-9102 (calibration ride: tuning seed 9201;
 ``estimators.profile.hold_options`` with ``absolute_travel = "world"`` and
@@ -90,9 +90,8 @@ from pathlib import Path
 
 import numpy as np
 
-from roadclass.estimators.calibrate import calibrate, catalogue_nominal
-from roadclass.estimators.profile import (SENSOR_OUTPUTS, VALIDITY_CHECKS, VARIANTS, ProfileParams,
-                                          fit_contact_length, hold_options, tyre_contact_length)
+from roadclass.estimators.calibrate import calibrate, catalogue_nominal, fit_contact
+from roadclass.estimators.profile import SENSOR_OUTPUTS, VARIANTS, ProfileParams, hold_options, tyre_contact_length
 from roadclass.models.constants import G_N
 from roadclass.models import iso8608
 from roadclass.models.road import build_track
@@ -652,12 +651,8 @@ def estimator_vehicle(scn: RealisticScenario, world: str, knowledge: str = "nomi
     # 9202-9203 the ramp alone gave 0.045 m in the ideal world, where the truth is 0)
     rides = [ride] + [r for r, _ in constant_rides(scn, world, calibration_seed, constant_roads(scn, calibration_seed),
                                                    Path(workdir))]
-    cfg = ProfileParams(buffer_s=scn.buffer_s, variant="ml", sensors=("defl_front", "defl_rear"),
-                        validity=VALIDITY_CHECKS, line_mask=True, absolute_travel=tp.sensors.absolute_travel)
-    try:
-        contact = fit_contact_length([r.signals for r in rides], cfg, FullVehicleModel(fit.vehicle))
-    except ValueError:
-        contact = None
+    contact = fit_contact([r.signals for r in rides], fit.vehicle, absolute_travel=tp.sensors.absolute_travel,
+                          buffer_s=scn.buffer_s)
     return fit.vehicle, {"vehicle": fit.vehicle.to_dict(), "seed": int(calibration_seed), "fit": fit.to_dict(),
                          "contact": None if contact is None else contact.to_dict(),
                          "contact_length_m": None if contact is None else contact.contact_length}
