@@ -73,6 +73,11 @@ class ReadOptions:
     dbc : str or None
         DBC file that decodes a log of raw CAN frames (BLF, ASC, MF4 bus logging;
         ``scenarios.sources.dbc``); other formats ignore it.
+    regularise_clock : bool
+        Put the stamps of a channel that scatter about a regular clock (CAN frames
+        stamped at reception) back on that clock before resampling
+        (:mod:`roadclass.scenarios.sources.clock`; default True).  Stamps that are exact
+        already, or irregular, are never changed.
     """
 
     fs: float = 100.0
@@ -85,6 +90,7 @@ class ReadOptions:
     time_jump_s: float = 60.0
     max_channels: int = MAX_CHANNELS
     dbc: str | None = None
+    regularise_clock: bool = True
 
     def __post_init__(self):
         def positive(name):
@@ -115,6 +121,8 @@ class ReadOptions:
         if self.chunk_s * self.fs < 1:
             raise ValueError(
                 f"ReadOptions.chunk_s: must hold at least one sample at fs = {self.fs} Hz, got {self.chunk_s!r}")
+        if not isinstance(self.regularise_clock, bool):
+            raise ValueError(f"ReadOptions.regularise_clock: must be True or False, got {self.regularise_clock!r}")
         if self.others not in ("keep", "drop"):
             raise ValueError(f"ReadOptions.others: must be 'keep' or 'drop', got {self.others!r}")
         hold = (self.hold,) if isinstance(self.hold, str) else tuple(self.hold)

@@ -20,6 +20,11 @@ them and cuts it into chunks, so that a log of many hours needs little memory.
    interpolated: those grid points are NaN, which the estimators report as
    unclassified.  Shorter gaps (a few dropped CAN frames, a short NaN run) are
    bridged by linear interpolation.  Outside a channel's samples it is NaN.
+2b. The stamps of a channel that scatter about a regular clock (a CAN logger stamps
+   each frame at reception; the sensor sampled it on its own clock) are put back on
+   that clock first (:mod:`roadclass.scenarios.sources.clock`, ``ReadOptions.
+   regularise_clock``): a straight line through the last 64 stamps against the
+   sample count; exact stamps are left untouched.
 3. A channel at or below fs (native rate <= 1.05 fs) is interpolated linearly between
    its samples.  A faster channel first passes an anti-alias low-pass: a Kaiser-windowed
    sinc h evaluated at the actual sample times, y(t) = sum_i w_i x_i / sum_i w_i with
@@ -68,6 +73,7 @@ import numpy as np
 
 from roadclass.scenarios.sources.base import ChannelInfo, LogProblem, LogSource
 from roadclass.scenarios.sources.channel_map import ChannelSpec
+from roadclass.scenarios.sources.clock import ClockRegulariser
 from roadclass.scenarios.sources.options import MAX_RATE_HZ, MAX_TIME_S, ReadOptions
 from roadclass.scenarios.sources.units import QUANTITY_OF, resolve_unit, unit_assumed
 
@@ -179,6 +185,7 @@ class ChannelStream:
         self.tv = np.empty(0)  # valid samples not yet consumed: times [s]
         self.xv = np.empty(0)  # ... and values (SI)
         self.first_t = self.last_t = None
+        self.end_t = None  # last_t as the time base sees it (the last valid sample on its clock, step 2b)
         self.known_t = -math.inf  # the samples up to this time are all known
         self.done = False
         self.n = self.n_invalid = self.n_dup = 0
@@ -194,6 +201,8 @@ class ChannelStream:
         self.n_out = self.n_nan = self.nan_runs = self.n_bridged = 0
         self.first_nan_t = None
         self._prev_nan = False
+        self.clock: ClockRegulariser | None = None  # step 2b: the sensor's clock, once the rate is fixed
+        self._first_valid_raw = None  # raw stamp of the first valid sample
 
     # -- input
     def add(self, t: np.ndarray, x: np.ndarray, checked: bool = False) -> None:
@@ -217,7 +226,11 @@ class ChannelStream:
                 return
         if self.first_t is None:
             self.first_t = float(t[0])
-        self.last_t = float(t[-1])
+        if self._first_valid_raw is None:
+            fin = np.isfinite(x)
+            if fin.any():
+                self._first_valid_raw = float(t[fin][0])
+        self.last_t = self.end_t = float(t[-1])
         self.n += t.size
         if self._init_t is not None:
             self._init_t.append(t)
@@ -232,6 +245,10 @@ class ChannelStream:
             t, x = t[valid], x[valid]
         if t.size == 0:
             return
+        if self.clock is not None:  # step 2b: on the sensor's clock
+            last_valid = float(t[-1]) == self.last_t
+            t = self.clock.push(t)
+            self.end_t = float(t[-1]) if last_valid else self.last_t
         if self.angle_check:
             self._check_angle(t, x)
         self.tv = np.concatenate((self.tv, t)) if self.tv.size else t.astype(float, copy=True)
@@ -278,6 +295,20 @@ class ChannelStream:
         self.gap_s = max(self.opts.max_gap_s, self.opts.gap_factor * self.dt)
         if self.mode != "hold" and self.rate > FILTER_ABOVE * self.opts.fs:
             self.mode = "anti-alias"
+        if self.mode == "linear" and self.opts.regularise_clock and ClockRegulariser.decide(t, self.dt):
+            self.clock = ClockRegulariser(self.dt, self.gap_s)
+            if self.tv.size:  # the valid samples so far (none has been resampled yet)
+                self.tv = self.clock.push(self.tv)
+
+    def clock_start(self) -> float | None:
+        """Where the common time base may start for this channel: the first tick of the
+        sensor's clock at or after its first sample (step 2b), None without a clock (or
+        before it knows the tick); the time base then starts on the clock, so that the
+        regularised samples fall on grid times."""
+        c = self.clock
+        if c is None or c.origin is None or self.first_t != self._first_valid_raw:
+            return None
+        return c.origin if c.origin >= self.first_t else c.origin + self.dt
 
     def _check_angle(self, t, x) -> None:
         over = np.abs(x) > math.pi / 2
@@ -572,7 +603,7 @@ class CommonTimeBase:
             started = [c for c in self.channels if c.first_t is not None]
         if not started:
             raise ValueError(f"{self.where}: no samples in any channel")
-        self.t0 = max(c.first_t for c in started)
+        self.t0 = max(c.first_t if c.clock_start() is None else c.clock_start() for c in started)
 
     def _limit(self) -> float:
         half = antialias_kernel(self.options.fs)[0]
@@ -582,7 +613,7 @@ class CommonTimeBase:
             # the time base ends at the earliest last sample, unless that channel has
             # fallen silent for longer than chunk_s (then it reads NaN from there on)
             if c.last_t is not None and not self._stale(c, latest):
-                lim = min(lim, c.last_t)
+                lim = min(lim, c.end_t)
         return lim
 
     def _jump_ahead(self, end: float) -> tuple[float, float] | None | str:
@@ -648,7 +679,7 @@ class CommonTimeBase:
                 if not src.exhausted:
                     src.advance()
                     continue
-                lim = min(c.last_t for c in self.channels if c.last_t is not None)
+                lim = min(c.end_t for c in self.channels if c.last_t is not None)
             k_max = math.floor((lim - self._seg_t0) * fs + 1e-4) + self._seg_k
             if k_max >= self.n_delivered + n - 1:
                 m = n
