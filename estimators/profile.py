@@ -177,8 +177,10 @@ __all__ = [
     "classify_log",
     "class_distance_summary",
     "tyre_contact_length",
+    "sensor_filter_h2",
     "ContactFit",
     "CONTACT_GRID",
+    "CUTOFF_GRID",
     "fit_contact_length",
     "hold_options",
 ]
@@ -208,7 +210,7 @@ _VARIANT_DEFAULTS = {
 _UNITS = {"buffer_s": "s", "fs": "Hz", "v_min": "m/s", "gap_factor": "-", "sigma_octaves": "octaves",
           "speed_step": "m/s", "speed_max": "m/s", "f_max_hz": "Hz", "h2_floor": "-",
           "contact_length": "m", "contact_cut": "-", "travel_front": "m", "travel_rear": "m",
-          "limit_margin": "m", "free_fall_margin": "-", "kurtosis_max": "-", "speed_change_max": "-",
+          "limit_margin": "m", "limit_share": "-", "sensor_cutoff_hz": "Hz", "free_fall_margin": "-", "kurtosis_max": "-", "speed_change_max": "-",
           "line_ratio": "-"}
 
 
@@ -282,6 +284,31 @@ class ProfileParams:
         Travel within this distance of full extension or full travel counts as at the
         limit [m] (default 10 mm: the potentiometer's bias and its filter's overshoot at
         a hard stop, a few mm, plus headroom).
+    limit_share : float
+        ``"lift_off"`` and ``"travel"`` reject a buffer when more than this share of its
+        samples is at the limit (default 0: a single sample, the strictest reading).
+        :func:`hold_options` uses ``HOLD_LIMIT_SHARE`` = 0.1, chosen on the twin's tuning
+        seeds 9203-9204 (``"ml"``, deflections, calibrated vehicle): with a single
+        sample the E-G buffers that touched a limit had estimates as right as the
+        others (all effects: 275 of 283 of their lower bounds were the true class), so
+        rejecting them lost distance, not errors.  All effects, share of the distance
+        classified / accuracy: 87.3 / 94.7 % (0), 91.4 / 94.7 % (0.1), 92.9 / 94.8 %
+        (0.2), 94.8 / 94.3 % (0.35, H read smoother); but the lift-off world alone
+        (point contact) loses accuracy as the share grows: 98.6 % (0), 97.7 % (0.1),
+        96.9 % (0.2) -- a wheel in the air longer reads smoother.
+    sensor_cutoff_hz : float
+        -3 dB frequency f_c [Hz] of the spring deflection sensors' anti-alias low-pass
+        (a potentiometer's RC input stages), modelled as a 2nd-order Butterworth
+        magnitude |H_s|² = 1 / (1 + (f / f_c)^4) (:func:`sensor_filter_h2`) that
+        multiplies E_k (corrected variants) or |H|² (``"paper"``) of those sensors;
+        their bins above f_c are left out (noise there outgrows the filtered response:
+        the ideal twin read rougher with them).  0 (default): the sensors pass the band
+        unfiltered, as the paper's and the linear simulator's.  Beyond the paper:
+        a causal filter at 30 Hz takes 10-25 % of the power of the 20-40 Hz bins, so a
+        smooth road at speed, whose estimate those bins dominate, reads up to a class
+        smoother (twin, all effects, tuning seeds 9203-9204: B read A in 22 of 158
+        buffers; with the filter known 13).  :func:`fit_contact_length` fits it with
+        the contact length (``roadclass calibrate``).
     free_fall_margin : float
         ``"lift_off"`` from the IMU: body vertical acceleration below
         -(1 - margin) g about the buffer mean [-] (default 0.1).
@@ -352,6 +379,8 @@ class ProfileParams:
     travel_front: float = 0.19
     travel_rear: float = 0.20
     limit_margin: float = 0.01
+    limit_share: float = 0.0
+    sensor_cutoff_hz: float = 0.0
     free_fall_margin: float = 0.1
     kurtosis_max: float = 6.0
     speed_change_max: float = 0.5
@@ -365,7 +394,7 @@ class ProfileParams:
             raise ValueError(f"variant: unknown {self.variant!r}; valid: {', '.join(VARIANTS)}")
         positive_fields(self, ("buffer_s", "fs", "v_min", "gap_factor", "sigma_octaves", "speed_step", "speed_max",
                                "f_max_hz", "h2_floor", "contact_cut"), _UNITS)
-        positive_fields(self, ("contact_length",), _UNITS, allow_zero=True)
+        positive_fields(self, ("contact_length", "sensor_cutoff_hz"), _UNITS, allow_zero=True)
         n = self.buffer_s * self.fs
         if abs(n - round(n)) > 1e-9 or round(n) < 8:
             raise ValueError(f"ProfileParams.buffer_s: buffer_s * fs must be a whole number >= 8 "
@@ -388,6 +417,8 @@ class ProfileParams:
         if not (isinstance(self.absolute_travel, bool) or self.absolute_travel == "auto"):
             raise ValueError(f"ProfileParams.absolute_travel: must be True, False or 'auto', got "
                              f"{self.absolute_travel!r}")
+        if not (isinstance(self.limit_share, (int, float)) and 0.0 <= self.limit_share < 1.0):
+            raise ValueError(f"ProfileParams.limit_share: must be in [0, 1), got {self.limit_share!r}")
         if not (isinstance(self.clip_run, int) and self.clip_run >= 2):
             raise ValueError(f"ProfileParams.clip_run: must be an int >= 2, got {self.clip_run!r}")
         if self.speed_max <= self.v_min:
@@ -558,7 +589,7 @@ class _Core:
                 _EXPECTED_CACHE[key] = _ExpectedPeriodogram(model, outs, n, config.fs, self.win, scale,
                                                             speeds[0], speeds[-1])
             self.expected = _EXPECTED_CACHE[key]
-        self.f_usable = usable
+        self.f_usable = np.repeat(usable[None, :], len(outs), axis=0)  # (S, nf)
         self._h2_const = np.abs(self.stack.g_front) ** 2 + np.abs(self.stack.g_rear) ** 2
         self._h2_cross = self.stack.g_front * np.conj(self.stack.g_rear)
         self.exp = iso8608.OCTAVE_EXP.astype(float)
@@ -574,6 +605,14 @@ class _Core:
                     "defl_rear": vp.m_s * G_N * (vp.p - vp.b) / vp.p / vp.k_rr}
         self.travel = {"defl_front": config.travel_front, "defl_rear": config.travel_rear}
         self._bound_sensor = np.array([s in self.sag for s in config.sensors])
+        # the deflection sensors' anti-alias low-pass (sensor_cutoff_hz): |H_s|² per sensor
+        fc = config.sensor_cutoff_hz
+        self.sensor_h2 = np.stack([sensor_filter_h2(self.f, fc) if s in self.sag else np.ones_like(self.f)
+                                   for s in config.sensors])  # (S, nf)
+        self._filtered = fc > 0 and bool(self._bound_sensor.any())
+        if self._filtered and self.opts["expected"]:
+            # bins beyond the filter's -3 dB point are left out (as beyond contact_cut)
+            self.f_usable &= ~(self._bound_sensor[:, None] & (self.f[None, :] > fc))
 
     def h2(self, vbar: np.ndarray) -> np.ndarray:
         """|H(f_k, v̄)|² for each buffer: (B, n_sensors, nf); bilinear from the stack
@@ -693,13 +732,12 @@ class _Core:
                     else:  # extension about the static equilibrium -> compression from full extension
                         travel = self.sag[name] - x
                     full = self.travel[name]
-                    if check == "lift_off":
-                        m |= travel.min(1) <= cfg.limit_margin
-                    else:
-                        m |= travel.max(1) >= full - cfg.limit_margin
+                    at = (travel <= cfg.limit_margin) if check == "lift_off" else (travel >= full - cfg.limit_margin)
+                    m |= at.mean(1) > cfg.limit_share
                 if check == "lift_off" and "acc_body" in names:
                     a = resp[:, names.index("acc_body"), :]
-                    m |= (a - a.mean(1, keepdims=True)).min(1) < -(1.0 - cfg.free_fall_margin) * G_N
+                    fall = (a - a.mean(1, keepdims=True)) < -(1.0 - cfg.free_fall_margin) * G_N
+                    m |= fall.mean(1) > cfg.limit_share
             elif check == "clipping":
                 r = cfg.clip_run
                 for s in range(resp.shape[1]):
@@ -753,7 +791,7 @@ class _Core:
         P = (X.real**2 + X.imag**2) * self.scale  # (B, S, nf) one-sided PSD of the response
         H2 = self.h2(vbar)
         n = self.f[None, :] / vbar[:, None]  # (B, nf) spatial frequency [cycles/m]
-        usable = self.f_usable[None, None, :] & sensor_ok[:, :, None]
+        usable = self.f_usable[None] & sensor_ok[:, :, None]
         if cfg.contact_length > 0:
             # tyre enveloping: the road input is the road averaged over the contact length
             nl = n * cfg.contact_length
@@ -768,6 +806,8 @@ class _Core:
                 E = self.expected(vbar)
                 if env is not None:
                     E = E * env
+                if self._filtered:
+                    E = E * self.sensor_h2[None]
                 value = P / E  # G_d(n0) estimate of each bin
                 if cfg.line_mask:
                     usable &= ~self._lines(value, usable)
@@ -776,6 +816,8 @@ class _Core:
             else:
                 if env is not None:
                     H2 = H2 * env
+                if self._filtered:
+                    H2 = H2 * self.sensor_h2[None]
                 value, centre = vbar[:, None, None] * P / H2, np.ones(10)  # Eq. 32
         # band of each bin: edges at 2^(EXP +- 1/2), so index = floor(log2 n + 7.5)
         with np.errstate(invalid="ignore"):
@@ -885,33 +927,53 @@ class _Core:
                 g * r.sum(0)[:rows].reshape(S, B), tiny)
         return np.where(ok & (g > 0), g, np.nan)
 
-    def contact_nll(self, vbar: np.ndarray, resp: np.ndarray, lengths: np.ndarray, reference: float) -> np.ndarray:
-        """Whittle negative log-likelihood summed over B buffers (every sensor taking
-        part) for each contact length of ``lengths`` [m], on the bins with
-        n ``reference`` <= ``contact_cut`` (:func:`fit_contact_length`)."""
-        cfg = self.cfg
+    def periodogram(self, resp: np.ndarray) -> np.ndarray:
+        """One-sided PSD (B, S, nf) of buffers of the response, mean removed, windowed."""
         x = resp - resp.mean(axis=2, keepdims=True)
         X = np.fft.rfft(x * self.win, axis=2)
-        P = (X.real**2 + X.imag**2) * self.scale
+        return (X.real**2 + X.imag**2) * self.scale
+
+    def contact_nll(self, vbar: np.ndarray, resp: np.ndarray, lengths: np.ndarray, reference: float,
+                    cutoffs: np.ndarray = np.zeros(1)) -> np.ndarray:
+        """Whittle negative log-likelihood summed over B buffers (every sensor taking
+        part) for each contact length of ``lengths`` [m] and each deflection sensor
+        cutoff of ``cutoffs`` [Hz] (0: none), shape (lengths, cutoffs), on the bins with
+        n ``reference`` <= ``contact_cut`` (:func:`fit_contact_length`)."""
+        cfg = self.cfg
+        P = self.periodogram(resp)
         H2 = self.h2(vbar)
         E = self.expected(vbar)
         n = self.f[None, :] / vbar[:, None]
-        sel = (self.f_usable[None, None, :] & (H2 >= cfg.h2_floor * H2.max(axis=2, keepdims=True))
+        sel = (self.f_usable[None] & (H2 >= cfg.h2_floor * H2.max(axis=2, keepdims=True))
                & ((n >= iso8608.BAND_MIN) & (n <= iso8608.BAND_MAX)
                   & (n * reference <= cfg.contact_cut))[:, None, :])
         if cfg.line_mask:
             with np.errstate(divide="ignore", invalid="ignore"):
                 sel &= ~self._lines(P / E, sel)
         K = sel.sum((1, 2))
-        out = np.empty(lengths.size)
-        for j, L in enumerate(lengths):
-            Ek = E * (np.sinc(n * L) ** 2)[:, None, :]
-            Ez = np.where(sel, Ek, 1.0)
-            G = np.where(sel, P / Ez, 0.0).sum((1, 2)) / np.maximum(K, 1)
-            with np.errstate(divide="ignore"):
-                nll = np.log(Ez).sum((1, 2)) + K * np.log(np.where(G > 0, G, 1.0)) + K
-            out[j] = float(nll[(K > 0) & (G > 0)].sum())
+        out = np.empty((lengths.size, cutoffs.size))
+        for c, fc in enumerate(cutoffs):
+            hs = np.where(self._bound_sensor[:, None], sensor_filter_h2(self.f, float(fc))[None, :], 1.0)  # (S, nf)
+            Ec = E * hs[None]
+            for j, L in enumerate(lengths):
+                Ek = Ec * (np.sinc(n * L) ** 2)[:, None, :]
+                Ez = np.where(sel, Ek, 1.0)
+                G = np.where(sel, P / Ez, 0.0).sum((1, 2)) / np.maximum(K, 1)
+                with np.errstate(divide="ignore"):
+                    nll = np.log(Ez).sum((1, 2)) + K * np.log(np.where(G > 0, G, 1.0)) + K
+                out[j, c] = float(nll[(K > 0) & (G > 0)].sum())
         return out
+
+    def noise_floor(self, P: np.ndarray) -> np.ndarray:
+        """White noise floor N_s of each sensor [unit²/Hz] from periodograms (B, S, nf)
+        of many buffers: the 5th percentile over the buffers of each buffer's median
+        above ``f_max_hz`` (out of the estimator's band, where the response has been
+        cut by the sensor's filter and the smoothest buffers hold little else than
+        noise); zeros when no bin lies above ``f_max_hz``."""
+        hi = self.f > self.cfg.f_max_hz
+        if not hi.any() or P.shape[0] == 0:
+            return np.zeros(P.shape[1])
+        return np.percentile(np.median(P[:, :, hi], axis=2), 5, axis=0)
 
     @staticmethod
     def _gamma_median(k: np.ndarray) -> np.ndarray:
@@ -1205,6 +1267,15 @@ class ContactFit:
         Buffers that entered the fit.
     at_edge : bool
         The best candidate is the largest of the grid (the fit wants more: widen it).
+    sensor_cutoff_hz : float
+        Fitted -3 dB frequency of the deflection sensors' low-pass [Hz] (for
+        ``ProfileParams.sensor_cutoff_hz``; 0: none fits better than any candidate, or
+        the fit was not asked for).
+    cutoff_grid : tuple of float
+        Candidate cutoffs [Hz] (0: no filter).
+    cutoff_nll : tuple of float
+        Negative log-likelihood of each candidate cutoff at its best contact length,
+        relative to the best [-].
     """
 
     contact_length: float
@@ -1213,6 +1284,9 @@ class ContactFit:
     interval: tuple
     n_buffers: int
     at_edge: bool
+    sensor_cutoff_hz: float = 0.0
+    cutoff_grid: tuple = (0.0,)
+    cutoff_nll: tuple = (0.0,)
 
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)
@@ -1222,9 +1296,33 @@ class ContactFit:
 #: static contact length of a large touring tyre.
 CONTACT_GRID: tuple = tuple(round(0.02 * i, 2) for i in range(16))
 
+#: Default candidate cutoffs of the deflection sensors' low-pass for
+#: :func:`fit_contact_length` [Hz]: none (0), then 10 ... 80 Hz in quarter octaves (a
+#: cutoff above the estimator's ``f_max_hz`` of 40 Hz hardly differs from none).
+CUTOFF_GRID: tuple = (0.0,) + tuple(round(10.0 * 2 ** (i / 4), 1) for i in range(13))
+
+#: :func:`fit_contact_length` uses the buffers whose mean periodogram over
+#: f_max / 2 ... f_max is at least this many times the sensor's noise floor
+#: (``_Core.noise_floor``) on every deflection sensor [-] (20 dB).  On the twin's
+#: calibration seed 9201: sensor-error world (30 Hz filter, no contact patch) 320 of 542
+#: buffers, fitted 33.6 Hz / 0.013 m, with every buffer 40 Hz / 0.114 m (the noise
+#: read as a weaker roll-off and as a contact patch); all effects with the 30 Hz
+#: filter given, 197 of 510 buffers, 0.127 m, with every buffer 0.000 m (the twin's
+#: static contact length 0.158 m).
+FIT_SNR: float = 100.0
+
+
+def _parabola_min(x: np.ndarray, y: np.ndarray) -> float:
+    """Abscissa of the minimum of the parabola through three points, the middle one the
+    lowest (clipped to the outer two; the middle one when the parabola is not convex)."""
+    den = (x[0] - x[1]) * (x[0] - x[2]) * (x[1] - x[2])
+    a2 = (x[2] * (y[1] - y[0]) + x[1] * (y[0] - y[2]) + x[0] * (y[2] - y[1])) / den
+    b2 = (x[2] ** 2 * (y[0] - y[1]) + x[1] ** 2 * (y[2] - y[0]) + x[0] ** 2 * (y[1] - y[2])) / den
+    return float(np.clip(-b2 / (2 * a2), x[0], x[2])) if a2 > 0 else float(x[1])
+
 
 def fit_contact_length(logs, params: ProfileParams | None = None, model: FullVehicleModel | None = None,
-                       grid=CONTACT_GRID, reference: float = 0.2) -> ContactFit:
+                       grid=CONTACT_GRID, reference: float = 0.2, cutoffs=CUTOFF_GRID) -> ContactFit:
     """Fit the tyre's effective contact length L from rides (beyond the paper; issue 9
     part 3, "adapting to the real vehicle"): the L whose contact filter |sinc(n L)|²
     makes the spectra of every buffer most likely under the estimator's model.
@@ -1239,10 +1337,17 @@ def fit_contact_length(logs, params: ProfileParams | None = None, model: FullVeh
     parabola through it and its neighbours.  The road's level G cancels, so a ride
     over any roads will do; its shape is assumed ISO (w = 2), as by the classifier.
 
+    The deflection sensors' low-pass (``ProfileParams.sensor_cutoff_hz``) is fitted
+    with it, on a grid of ``cutoffs`` (the likelihood over both; the cutoff keeps its
+    grid value, quarter octaves apart): the contact filter acts at a spatial frequency
+    n L, the sensor's at a temporal f = n v, so rides over a range of speeds tell them
+    apart.  Without it the contact length absorbs the sensor's filter (twin, all
+    effects, tuning seed 9201: 0.215 m fitted for the tyre's 0.158 m; jointly ...).
+
     The fitted L is *effective*: whatever removes the road's short wavelengths from
-    the response in the same way -- the tyre's envelope, but also a sensor's low-pass
-    filter or fork friction -- ends up in it, which is what the estimator needs.  Fit
-    it on a ride other than the ones it will classify (``roadclass calibrate``).
+    the response in the same way -- the tyre's envelope, but also fork friction --
+    ends up in it, which is what the estimator needs.  Fit it on a ride other than the
+    ones it will classify (``roadclass calibrate``).
 
     Only the spring deflection sensors of ``params`` enter the fit when it has any:
     in an IMU the gravity projection, fork friction and the engine add power at high
@@ -1262,6 +1367,9 @@ def fit_contact_length(logs, params: ProfileParams | None = None, model: FullVeh
         The vehicle model (default: Table 2).
     grid : sequence of float
         Candidate lengths L >= 0 [m], at least three, increasing.
+    cutoffs : sequence of float
+        Candidate cutoffs of the deflection sensors' low-pass [Hz], 0 for none
+        (default ``CUTOFF_GRID``; ``(0,)``: the contact length alone).
     reference : float
         Length [m] that sets the bins (above).  More bins (a shorter reference) see
         more of the filter but also more of what the linear model misses; 0.2 m was
@@ -1280,15 +1388,18 @@ def fit_contact_length(logs, params: ProfileParams | None = None, model: FullVeh
     g = np.asarray(grid, dtype=float)
     if g.ndim != 1 or g.size < 3 or not np.all(np.isfinite(g)) or g[0] < 0 or np.any(np.diff(g) <= 0):
         raise ValueError(f"fit_contact_length: grid must hold >= 3 increasing lengths >= 0 m, got {grid!r}")
+    fc = np.asarray(cutoffs, dtype=float)
+    if fc.ndim != 1 or fc.size < 1 or not np.all(np.isfinite(fc)) or np.any(fc < 0) or np.any(np.diff(fc) <= 0):
+        raise ValueError(f"fit_contact_length: cutoffs must hold increasing frequencies >= 0 Hz, got {cutoffs!r}")
     if isinstance(logs, Mapping):
         logs = [logs]
     model = model or FullVehicleModel()
     defl = tuple(s for s in cfg.sensors if SENSOR_OUTPUTS[s].startswith("s_"))
-    core = _core_for(dataclasses.replace(cfg, contact_length=0.0, bounds=False, sensors=defl or cfg.sensors), model)
+    core = _core_for(dataclasses.replace(cfg, contact_length=0.0, sensor_cutoff_hz=0.0, bounds=False,
+                                         sensors=defl or cfg.sensors), model)
     cfg = core.cfg
     n = core.n
-    total = np.zeros(g.size)
-    used = 0
+    kept_v, kept_r = [], []
     for sig in logs:
         chans = ("time", "speed") + tuple(cfg.sensors)
         missing = [c for c in chans if c not in sig]
@@ -1303,25 +1414,68 @@ def fit_contact_length(logs, params: ProfileParams | None = None, model: FullVeh
         keep = cols["class_index"] >= 0  # buffers the estimator classifies (every check passed)
         if not keep.any():
             continue
-        total += core.contact_nll(cols["mean_speed"][keep], blk[keep, 2:, :], g, reference)
-        used += int(keep.sum())
+        kept_v.append(cols["mean_speed"][keep])
+        kept_r.append(blk[keep, 2:, :])
+    used = int(sum(v.size for v in kept_v))
     if used == 0:
         raise ValueError("fit_contact_length: no buffer the estimator would classify (too short, too slow, "
                          "or every buffer failed a check)")
+    vbar, resp = np.concatenate(kept_v), np.concatenate(kept_r)
+    floor = core.noise_floor(core.periodogram(resp))
+
+    def evidence(c: _Core, f_top: float):
+        """The buffers whose mean periodogram over f_top / 2 ... f_top stands FIT_SNR
+        above the sensors' noise floor on every sensor (noise flattens a roll-off: it
+        reads as "no filter")."""
+        P = c.periodogram(resp)
+        top = (c.f > f_top / 2) & (c.f <= f_top)
+        keep = (P[:, :, top].mean(2) / np.maximum(floor, 1e-300)[None, :] >= FIT_SNR).all(1)
+        if not keep.any():
+            raise ValueError(f"fit_contact_length: no buffer whose response at {f_top / 2:g}-{f_top:g} Hz is "
+                             f"{FIT_SNR:g} times the sensors' noise floor (ride over rougher roads)")
+        return vbar[keep], resp[keep]
+
+    def nll(c: _Core, v: np.ndarray, r: np.ndarray, cuts: np.ndarray) -> np.ndarray:
+        out = np.zeros((g.size, cuts.size))
+        for i0 in range(0, v.size, 512):  # in slices: bounded memory for long rides
+            out += c.contact_nll(v[i0:i0 + 512], r[i0:i0 + 512], g, reference, cuts)
+        return out
+
+    # stage 1, the cutoff (when not given): every candidate on the same bins, to f_max
+    if fc.size > 1:
+        prof = nll(core, *evidence(core, cfg.f_max_hz), fc).min(axis=0)  # profile likelihood of the cutoff
+        cbest = int(np.argmin(prof))
+        cut_rel = prof - prof.min()
+        cut = float(fc[cbest])
+        if 0 < cbest < fc.size - 1 and fc[cbest - 1] > 0:  # parabola in log2 f_c through the minimum
+            cut = float(2 ** _parabola_min(np.log2(fc[cbest - 1:cbest + 2]), prof[cbest - 1:cbest + 2]))
+    else:
+        cut, cut_rel = float(fc[0]), np.zeros(1)
+    # stage 2, the contact length on the bins the estimator uses with that cutoff (none
+    # above it: there the sensor noise and the time-stamp jitter of the bus, divided by
+    # the filter's small gain, outweigh the response)
+    core2 = _core_for(dataclasses.replace(cfg, sensor_cutoff_hz=cut), model) if cut > 0 else core
+    v2, r2 = evidence(core2, min(cut, cfg.f_max_hz) if cut > 0 else cfg.f_max_hz)
+    used = int(v2.size)
+    total = nll(core2, v2, r2, np.array([cut]))[:, 0]
     i = int(np.argmin(total))
     best = float(g[i])
     if 0 < i < g.size - 1:  # parabola through the minimum and its neighbours
-        x, y = g[i - 1:i + 2], total[i - 1:i + 2]
-        den = (x[0] - x[1]) * (x[0] - x[2]) * (x[1] - x[2])
-        a2 = (x[2] * (y[1] - y[0]) + x[1] * (y[0] - y[2]) + x[0] * (y[2] - y[1])) / den
-        b2 = (x[2] ** 2 * (y[0] - y[1]) + x[1] ** 2 * (y[2] - y[0]) + x[0] ** 2 * (y[1] - y[2])) / den
-        if a2 > 0:
-            best = float(np.clip(-b2 / (2 * a2), x[0], x[2]))
+        best = _parabola_min(g[i - 1:i + 2], total[i - 1:i + 2])
     rel = total - total[i]
-    r1, r2 = core.rho
-    within = g[rel <= 1.92 * (1 + 2 * r1 + 2 * r2)]  # chi2(1) 95 %, correlated bins count less
+    r1, r2_ = core.rho
+    within = g[rel <= 1.92 * (1 + 2 * r1 + 2 * r2_)]  # chi2(1) 95 %, correlated bins count less
     return ContactFit(best, tuple(float(v) for v in g), tuple(float(v) for v in rel),
-                      (float(within.min()), float(within.max())), used, bool(i == g.size - 1))
+                      (float(within.min()), float(within.max())), used, bool(i == g.size - 1),
+                      cut, tuple(float(v) for v in fc), tuple(float(v) for v in cut_rel))
+
+def sensor_filter_h2(f: np.ndarray, cutoff_hz: float) -> np.ndarray:
+    """|H_s(f)|² of a sensor's anti-alias low-pass (``ProfileParams.sensor_cutoff_hz``):
+    a 2nd-order Butterworth magnitude 1 / (1 + (f / f_c)^4); ones for f_c = 0 (none)."""
+    f = np.asarray(f, dtype=float)
+    if cutoff_hz <= 0:
+        return np.ones_like(f)
+    return 1.0 / (1.0 + (f / cutoff_hz) ** 4)
 
 
 def tyre_contact_length(vehicle: VehicleParams, radius_front: float = 0.325, radius_rear: float = 0.318) -> float:
@@ -1350,17 +1504,22 @@ def tyre_contact_length(vehicle: VehicleParams, radius_front: float = 0.325, rad
                   + TyreParams.contact_length(radius_rear, w_r, vehicle.k_T))
 
 
+#: ``ProfileParams.limit_share`` of :func:`hold_options` (see there).
+HOLD_LIMIT_SHARE: float = 0.1
+
+
 def hold_options(vehicle: VehicleParams, absolute_travel: bool | str = False, **tyre) -> dict:
     """The ``ProfileParams`` fields for a real bike (issue 9 part 3): the tyre's contact
     filter of ``vehicle`` (:func:`tyre_contact_length`, ``tyre``: its radii), every
-    validity check and the spectral-line mask.  ``absolute_travel``: the deflection
+    validity check (a limit touched by more than ``HOLD_LIMIT_SHARE`` of a buffer) and
+    the spectral-line mask.  ``absolute_travel``: the deflection
     channels carry absolute travel (a potentiometer; ``"auto"``: told per buffer).  Not
     ``ProfileParams``' default, which is the paper's linear world (point contact, no
     travel limits; see the module docstring), but ``roadclass analyze``'s
     (``AnalyzeOptions.hold``)."""
     return {"contact_length": tyre_contact_length(vehicle, **tyre), "validity": VALIDITY_CHECKS,
             "absolute_travel": absolute_travel if absolute_travel == "auto" else bool(absolute_travel),
-            "line_mask": True}
+            "limit_share": HOLD_LIMIT_SHARE, "line_mask": True}
 
 
 def class_distance_summary(results: Sequence[Classification]) -> dict:

@@ -500,3 +500,80 @@ def test_auto_travel_tells_absolute_travel_from_deflection():
     assert reasons(ab, validity=checks, absolute_travel=True) != reasons(ab, validity=checks)
     with pytest.raises(ValueError, match="absolute_travel"):
         ProfileParams(absolute_travel="yes")
+
+
+# --- the travel sensors' low-pass (sensor_cutoff_hz) and the share at a limit -----------
+
+def filtered_ride(road_class, speed, duration, seed, cutoff_hz):
+    """A linear-model ride whose deflection channels pass a causal 2nd-order digital
+    Butterworth low-pass at ``cutoff_hz`` (scipy, at the log's 100 Hz), as a
+    potentiometer's input stage would filter them."""
+    from scipy import signal
+    sig = simulate(MODEL, generate_profile(road_class, speed * duration + 30.0, dx=0.01, seed=seed),
+                   constant_speed(speed, duration)).signals()
+    sos = signal.butter(2, cutoff_hz, fs=100.0, output="sos")
+    for ch in ("defl_front", "defl_rear"):
+        sig[ch] = signal.sosfilt(sos, sig[ch])
+    return sig
+
+
+def test_sensor_filter_h2_closed_form():
+    from roadclass.estimators.profile import sensor_filter_h2
+    f = np.array([0.0, 10.0, 30.0, 60.0])
+    assert np.array_equal(sensor_filter_h2(f, 0.0), np.ones(4))
+    assert sensor_filter_h2(f, 30.0) == pytest.approx([1.0, 1 / (1 + (1 / 3) ** 4), 0.5, 1 / 17], rel=1e-12)
+
+
+def test_sensor_cutoff_removes_the_filter_bias():
+    """Class B at 30 m/s through a 20 Hz filter: without the filter in the model the
+    road reads smoother (the 20-40 Hz bins lose power); with ``sensor_cutoff_hz`` = 20
+    the median G_d(n0) is back on the unfiltered ride's (within 0.05 decade)."""
+    sig = filtered_ride("B", 30.0, 60.0, 330, 20.0)
+    clean = simulate(MODEL, generate_profile("B", 30.0 * 60.0 + 30.0, dx=0.01, seed=330),
+                     constant_speed(30.0, 60.0)).signals()
+
+    def med(log, **kw):
+        return np.median(np.log10([r.gd_n0 for r in classify_log(log, variant="ml", **kw) if r.road_class]))
+
+    ref = med(clean)
+    assert med(sig) - ref < -0.1
+    assert abs(med(sig, sensor_cutoff_hz=20.0) - ref) < 0.05
+
+
+def test_sensor_cutoff_leaves_out_bins_above_it_for_the_deflections_only():
+    core = _Core(ProfileParams(variant="ml", sensors=("defl_front", "acc_body"), sensor_cutoff_hz=25.0), MODEL)
+    assert core.f_usable[0].any() and not core.f_usable[0][core.f > 25.0].any()
+    assert core.f_usable[1][(core.f > 25.0) & (core.f <= 40.0)].all()
+    assert np.array_equal(core.sensor_h2[1], np.ones(core.f.size))
+
+
+def test_fit_recovers_the_sensor_cutoff():
+    """Point-contact rides at 5, 10 and 20 m/s through a 20 Hz filter: the joint fit
+    finds the cutoff within a quarter octave and no contact patch (<= 0.03 m); with the
+    cutoff given it fits the contact length alone."""
+    from roadclass.estimators.profile import fit_contact_length
+    logs = [filtered_ride("E", v, 60.0, 340 + k, 20.0) for k, v in enumerate((5.0, 10.0, 20.0))]
+    fit = fit_contact_length(logs, ProfileParams(variant="ml"), MODEL)
+    assert 20.0 * 2 ** -0.25 <= fit.sensor_cutoff_hz <= 20.0 * 2 ** 0.25, fit
+    assert fit.contact_length <= 0.03 and min(fit.cutoff_nll) == 0.0
+    given = fit_contact_length(logs, ProfileParams(variant="ml"), MODEL, cutoffs=(20.0,))
+    assert given.sensor_cutoff_hz == 20.0 and given.contact_length <= 0.03
+
+
+def test_limit_share_lets_a_brief_touch_pass():
+    """Top-out for 5 of 100 samples: rejected by the strict check (limit_share 0),
+    classified with 0.1; top-out for 20 samples: rejected by both."""
+    log = synthetic_log()
+    log["defl_front"][150:155] = SAG_FRONT  # at full extension (relative travel: the sag)
+    log["defl_front"][350:370] = SAG_FRONT
+    strict = reasons(log, validity=("lift_off",))
+    share = reasons(log, validity=("lift_off",), limit_share=0.1)
+    assert strict[1] == "lift-off" and share[1] is None
+    assert strict[3] == share[3] == "lift-off"
+
+
+@pytest.mark.parametrize("bad", [{"limit_share": 1.0}, {"limit_share": -0.1}, {"sensor_cutoff_hz": -1.0},
+                                 {"sensor_cutoff_hz": float("nan")}])
+def test_limit_share_and_cutoff_are_validated(bad):
+    with pytest.raises(ValueError, match=next(iter(bad))):
+        ProfileParams(**bad)
