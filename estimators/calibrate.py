@@ -104,7 +104,7 @@ import numpy as np
 
 from roadclass.models.checks import positive_fields
 from roadclass.models.constants import G_N
-from roadclass.estimators.profile import VALIDITY_CHECKS, ContactFit, ProfileParams, fit_contact_length
+from roadclass.estimators.profile import ContactFit, ProfileParams, fit_contact_length, hold_options
 from roadclass.models.vehicle import FullVehicleModel, VehicleParams
 
 __all__ = ["SpringSpec", "CalibrationOptions", "CalibrationResult", "calibrate", "fit_contact", "catalogue_nominal",
@@ -196,7 +196,13 @@ class CalibrationOptions:
         Also fit the tyre's effective contact length for the profile estimator
         (``estimators.profile.fit_contact_length`` with the fitted vehicle, the ``"ml"``
         variant, every validity check and the line mask, on the deflections; default
-        True).
+        True), with the deflection sensors' anti-alias low-pass: ``sensor_cutoff_hz``.
+    sensor_cutoff_hz : float or None
+        -3 dB frequency of the travel sensors' anti-alias filter as their spec states
+        it [Hz] (``ProfileParams.sensor_cutoff_hz``; 0: none); the contact length is
+        then fitted for it.  None (default): fitted with the contact length (on the
+        twin it finds a single filter, 33.6 Hz for 30 Hz, but not beside friction and
+        the contact patch: all effects, 0 Hz and 0.24 m -- give the spec if you have it).
     """
 
     absolute_travel: bool = True
@@ -209,11 +215,14 @@ class CalibrationOptions:
     min_buffers: int = 20
     payload_height: float = 0.3
     contact: bool = True
+    sensor_cutoff_hz: float | None = None
 
     def __post_init__(self):
         for name in ("absolute_travel", "extrapolate", "contact"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"CalibrationOptions.{name}: must be true or false, got {getattr(self, name)!r}")
+        if self.sensor_cutoff_hz is not None:
+            positive_fields(self, ("sensor_cutoff_hz",), {"sensor_cutoff_hz": "Hz"}, allow_zero=True)
         positive_fields(self, ("buffer_s", "fs", "v_min", "accel_max", "smooth_share"),
                         {"buffer_s": "s", "fs": "Hz", "v_min": "m/s", "accel_max": "m/s^2", "smooth_share": "-"})
         if self.smooth_share > 1:
@@ -319,7 +328,10 @@ class CalibrationResult:
             + ([] if self.contact is None else [
                 f"tyre contact length (effective, for the profile estimator) {1e3 * self.contact.contact_length:.0f} mm "
                 f"(95 % {1e3 * self.contact.interval[0]:.0f}-{1e3 * self.contact.interval[1]:.0f} mm, "
-                f"{self.contact.n_buffers} buffers" + (", at the grid's edge" if self.contact.at_edge else "") + ")"]))
+                f"{self.contact.n_buffers} buffers" + (", at the grid's edge" if self.contact.at_edge else "") + "); "
+                + ("travel sensors' low-pass: none" if self.contact.sensor_cutoff_hz <= 0 else
+                   f"travel sensors' low-pass {self.contact.sensor_cutoff_hz:.1f} Hz")
+                + (" (given)" if self.options.sensor_cutoff_hz is not None else " (fitted)")]))
 
     def to_toml(self) -> str:
         """The fitted vehicle as TOML: a ``[vehicle]`` table (``VehicleParams.from_toml``
@@ -327,7 +339,7 @@ class CalibrationResult:
         ``[springs.rear]``: the fitted static travel as the sag, where the rate is the
         fitted k -- what :func:`load_nominal` needs to calibrate from this file again)
         the profile estimator's fitted settings (``[estimator]``: ``contact_length``
-        [m], which ``roadclass analyze --vehicle`` reads) and the fit's diagnostics
+        [m] and ``sensor_cutoff_hz`` [Hz], which ``roadclass analyze --vehicle`` reads) and the fit's diagnostics
         (``[calibration]``, informative)."""
         lines = ["# Vehicle fitted by roadclass calibrate (estimators.calibrate): the nominal vehicle",
                  "# with the payload from the sag of the travel sensors.  SI units.", "[vehicle]"]
@@ -338,7 +350,8 @@ class CalibrationResult:
             lines += ["", f"[springs.{e}]"]
             lines += [f"{k} = {_toml_value(v)}" for k, v in spec.items()]
         if self.contact is not None:
-            lines += ["", "[estimator]", f"contact_length = {_toml_value(self.contact.contact_length)}"]
+            lines += ["", "[estimator]", f"contact_length = {_toml_value(self.contact.contact_length)}",
+                      f"sensor_cutoff_hz = {_toml_value(self.contact.sensor_cutoff_hz)}"]
         lines += ["", "[calibration]"]
         d = self.to_dict()
         for k in ("payload_mass_kg", "payload_mass_se_kg", "payload_x_from_rear_m", "payload_x_se_m",
@@ -517,16 +530,18 @@ def _buffers(signals: Mapping, opts: CalibrationOptions, sags: tuple):
 
 
 def fit_contact(logs, vehicle: VehicleParams, *, absolute_travel: bool, buffer_s: float = 1.0,
-                fs: float = 100.0) -> ContactFit | None:
-    """The tyre's effective contact length for the profile estimator of ``vehicle``
+                fs: float = 100.0, sensor_cutoff_hz: float | None = None) -> ContactFit | None:
+    """The tyre's effective contact length and the deflection sensors' low-pass for the
+    profile estimator of ``vehicle``
     (``estimators.profile.fit_contact_length`` on the spring deflections with the
     ``"ml"`` variant, every validity check and the line mask, as ``roadclass analyze``
     runs it); None when no buffer of ``logs`` (one signal mapping or several) passes
     the checks."""
-    cfg = ProfileParams(buffer_s=buffer_s, fs=fs, variant="ml", sensors=("defl_front", "defl_rear"),
-                        validity=VALIDITY_CHECKS, line_mask=True, absolute_travel=absolute_travel)
+    hold = {**hold_options(vehicle, absolute_travel=absolute_travel), "contact_length": 0.0}
+    cfg = ProfileParams(buffer_s=buffer_s, fs=fs, variant="ml", sensors=("defl_front", "defl_rear"), **hold)
     try:
-        return fit_contact_length(logs, cfg, FullVehicleModel(vehicle))
+        return fit_contact_length(logs, cfg, FullVehicleModel(vehicle),
+                                  **({} if sensor_cutoff_hz is None else {"cutoffs": (float(sensor_cutoff_hz),)}))
     except ValueError:  # no buffer passes the estimator's checks: no contact length to fit
         return None
 
@@ -633,8 +648,8 @@ def calibrate(signals: Mapping[str, np.ndarray], nominal: VehicleParams | None =
     except ValueError as exc:
         raise ValueError(f"calibrate: the fitted vehicle is implausible (payload {mass:+.1f} kg at "
                          f"{xp:.2f} m ahead of the rear axle): {exc}") from None
-    contact = (fit_contact(signals, vehicle, absolute_travel=opts.absolute_travel, buffer_s=opts.buffer_s, fs=opts.fs)
-               if opts.contact else None)
+    contact = (fit_contact(signals, vehicle, absolute_travel=opts.absolute_travel, buffer_s=opts.buffer_s, fs=opts.fs,
+                           sensor_cutoff_hz=opts.sensor_cutoff_hz) if opts.contact else None)
     return CalibrationResult(vehicle=vehicle, nominal=nominal, springs=dict(springs), static_travel=st,
                              static_travel_se=st_se, vibration_shift=shift, load_change=dW, load_change_se=dW_se,
                              payload_mass=mass, payload_mass_se=mass_se, payload_x_from_rear=xp, payload_x_se=xp_se,

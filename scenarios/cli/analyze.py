@@ -31,6 +31,9 @@ def add_arguments(parser) -> None:
     a.add_argument("--contact-length", type=float, dest="contact_length", metavar="MM",
                    help="tyre contact length for the real-bike options [mm] (default: the vehicle TOML's fitted "
                         "one from roadclass calibrate, else the vehicle's static contact length)")
+    a.add_argument("--sensor-cutoff", type=float, dest="sensor_cutoff", metavar="HZ",
+                   help="-3 dB frequency of the travel sensors' anti-alias filter for the real-bike options [Hz] "
+                        "(default: the vehicle TOML's from roadclass calibrate, else none)")
     a.add_argument("--slope-source", default="auto", dest="slope_source",
                    help="slope for the hilliness: channel (the log's slope), kalman (filter on accel_x) or "
                         "auto (default: channel if the log has one)")
@@ -54,7 +57,7 @@ def run(args) -> int:
     from pathlib import Path
 
     from roadclass.scenarios.jsonio import check_writable
-    from roadclass.scenarios.usage.analyze import AnalyzeOptions, analyze_log, load_vehicle, vehicle_contact_length
+    from roadclass.scenarios.usage.analyze import AnalyzeOptions, analyze_log, load_vehicle, vehicle_estimator_settings
     from roadclass.scenarios.usage.outputs import OutputLock, problem_lines, publish, strict_failures
 
     out = Path(args.out)
@@ -68,10 +71,11 @@ def run(args) -> int:
             from roadclass.scenarios.usage.truth import load_truth
 
             truth = load_truth(args.truth)
-        contact = (args.contact_length / 1000.0 if args.contact_length is not None
-                   else vehicle_contact_length(args.vehicle))
+        fitted = vehicle_estimator_settings(args.vehicle)
+        contact = args.contact_length / 1000.0 if args.contact_length is not None else fitted.get("contact_length")
+        cutoff = args.sensor_cutoff if args.sensor_cutoff is not None else fitted.get("sensor_cutoff_hz")
         opts = AnalyzeOptions(variant=args.variant, hold=args.hold, profile_sensors=args.profile_sensors,
-                              contact_length=contact, buffer_s=args.buffer_s, chunk_s=args.chunk_s,
+                              contact_length=contact, sensor_cutoff_hz=cutoff, buffer_s=args.buffer_s, chunk_s=args.chunk_s,
                               timestamps=not args.no_timestamps, slope_source=args.slope_source)
         prof = analyze_log(args.log, vehicle=vehicle, channel_map=_channel_map_arg(args.map), options=opts,
                            truth=truth, progress=not args.quiet, dbc=args.dbc)

@@ -29,6 +29,9 @@ def add_arguments(parser) -> None:
                         "(default: absolute travel, compression from full extension, like a potentiometer)")
     a.add_argument("--payload-height", type=float, default=0.3, dest="payload_height",
                    help="assumed height of the payload above the sprung COG for the pitch inertia [m] (default 0.3)")
+    a.add_argument("--sensor-cutoff", type=float, dest="sensor_cutoff", metavar="HZ",
+                   help="-3 dB frequency of the travel sensors' anti-alias filter from their spec [Hz] (0: none; "
+                        "default: fitted with the tyre contact length)")
     a.add_argument("--map", action="append", metavar="CANONICAL=RAW[UNIT]",
                    help="channel map entry (repeatable), e.g. defl_front=ForkPos[mm]; or one TOML file")
     a.add_argument("--dbc", help="DBC file decoding a log of raw CAN frames (BLF, ASC, MF4 bus logging)")
@@ -55,7 +58,7 @@ def run(args) -> int:
         cmap = cmap[0]
     signals = read_log(log, channel_map=cmap, dbc=args.dbc)
     result = calibrate(signals, nominal, springs, absolute_travel=not args.relative,
-                       payload_height=args.payload_height)
+                       payload_height=args.payload_height, sensor_cutoff_hz=args.sensor_cutoff)
     print(result.summary())
     print(f"wrote {result.write_toml(out)}")
     return 0

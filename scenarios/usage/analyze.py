@@ -79,7 +79,7 @@ from roadclass.scenarios.progress import progress as _progress
 from roadclass.scenarios.sources import PlausibilityChecker, check_rate, iter_log, require
 from roadclass.scenarios.usage.profile import UsageProfile
 
-__all__ = ["vehicle_contact_length", "SLOPE_SOURCES", "RATE_NEEDS", "MAX_BUFFER_S", "FEED_S", "AnalyzeOptions", "Plan", "plan", "analyze_log",
+__all__ = ["ESTIMATOR_KEYS", "vehicle_estimator_settings", "SLOPE_SOURCES", "RATE_NEEDS", "MAX_BUFFER_S", "FEED_S", "AnalyzeOptions", "Plan", "plan", "analyze_log",
            "load_vehicle"]
 
 #: Native rate each estimator needs of its channels [Hz] (``sources.check_rate``): the
@@ -138,6 +138,10 @@ class AnalyzeOptions:
         Tyre contact length for ``hold`` [m]; None (default): the vehicle's static
         contact length (``estimators.profile.tyre_contact_length``); ``roadclass
         calibrate`` fits an effective one (its TOML's ``[estimator]`` table).
+    sensor_cutoff_hz : float or None
+        -3 dB frequency of the travel sensors' anti-alias low-pass for ``hold`` [Hz]
+        (``estimators.profile.ProfileParams.sensor_cutoff_hz``); None (default): none
+        (0), or the vehicle TOML's from ``roadclass calibrate``.
     buffer_s : float
         Buffer length Delta t_buf [s] of the profile estimator.
     fs : float
@@ -156,6 +160,7 @@ class AnalyzeOptions:
     hold: bool = True
     profile_sensors: str = "auto"
     contact_length: float | None = None
+    sensor_cutoff_hz: float | None = None
     buffer_s: float = 1.0
     fs: float = 100.0
     chunk_s: float = 60.0
@@ -172,6 +177,8 @@ class AnalyzeOptions:
             raise ValueError(f"AnalyzeOptions.hold: must be a bool, got {self.hold!r}")
         if self.contact_length is not None:
             positive("AnalyzeOptions.contact_length", self.contact_length, "m", allow_zero=True)
+        if self.sensor_cutoff_hz is not None:
+            positive("AnalyzeOptions.sensor_cutoff_hz", self.sensor_cutoff_hz, "Hz", allow_zero=True)
         if self.slope_source not in SLOPE_SOURCES:
             raise ValueError(f"AnalyzeOptions.slope_source: unknown {self.slope_source!r}; valid: "
                              f"{', '.join(SLOPE_SOURCES)}")
@@ -201,12 +208,17 @@ def load_vehicle(path: str | os.PathLike | None) -> VehicleParams:
         raise ValueError(f"vehicle {p}: {' '.join(str(exc).split())}") from None
 
 
-def vehicle_contact_length(path: str | os.PathLike | None) -> float | None:
-    """The fitted tyre contact length [m] of a vehicle TOML written by ``roadclass
-    calibrate`` (its ``[estimator]`` table's ``contact_length``), None when the file has
-    none (or there is no file); errors name the file."""
+#: Keys of a vehicle TOML's ``[estimator]`` table (``roadclass calibrate`` writes them)
+#: and their units: the fitted tyre contact length, the travel sensors' low-pass.
+ESTIMATOR_KEYS: dict = {"contact_length": "m", "sensor_cutoff_hz": "Hz"}
+
+
+def vehicle_estimator_settings(path: str | os.PathLike | None) -> dict:
+    """The profile estimator's fitted settings of a vehicle TOML written by ``roadclass
+    calibrate`` (its ``[estimator]`` table: ``ESTIMATOR_KEYS``), an empty dict when the
+    file has none (or there is no file); errors name the file."""
     if path is None:
-        return None
+        return {}
     import tomllib
 
     p = Path(path)
@@ -214,12 +226,11 @@ def vehicle_contact_length(path: str | os.PathLike | None) -> float | None:
         est = tomllib.loads(p.read_text(encoding="utf-8")).get("estimator", {})
     except (OSError, ValueError) as exc:
         raise ValueError(f"vehicle {p}: {' '.join(str(exc).split())}") from None
-    bad = sorted(set(est) - {"contact_length"})
+    bad = sorted(set(est) - set(ESTIMATOR_KEYS))
     if bad:
-        raise ValueError(f"vehicle {p}: [estimator] has unknown key(s) {', '.join(bad)}; valid: contact_length")
-    if "contact_length" not in est:
-        return None
-    return positive(f"vehicle {p}: [estimator] contact_length", est["contact_length"], "m", allow_zero=True)
+        raise ValueError(f"vehicle {p}: [estimator] has unknown key(s) {', '.join(bad)}; valid: "
+                         f"{', '.join(ESTIMATOR_KEYS)}")
+    return {k: positive(f"vehicle {p}: [estimator] {k}", v, ESTIMATOR_KEYS[k], allow_zero=True) for k, v in est.items()}
 
 
 # ------------------------------------------------------------------------- planning

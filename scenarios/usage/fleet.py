@@ -61,7 +61,7 @@ from typing import Mapping, Sequence
 from roadclass.models.iso8608 import ROAD_CLASSES
 from roadclass.scenarios.jsonio import check_writable, to_jsonable, write_json
 from roadclass.scenarios.sources.base import optional_import
-from roadclass.scenarios.usage.analyze import AnalyzeOptions, analyze_log, load_vehicle, vehicle_contact_length
+from roadclass.scenarios.usage.analyze import AnalyzeOptions, analyze_log, load_vehicle, vehicle_estimator_settings
 from roadclass.scenarios.usage.profile import SCHEMA, UsageProfile, log_id, merge_profiles
 
 __all__ = ["FLEET_SCHEMA", "RESULT_SCHEMA", "FleetGroup", "FleetResult", "load_manifest", "single_group",
@@ -232,10 +232,11 @@ def process_log(task: Mapping) -> dict:
     try:
         opts = AnalyzeOptions(**task["options"])
         vehicle = load_vehicle(task.get("vehicle"))
-        if opts.contact_length is None:  # a calibrated vehicle's fitted contact length
-            cl = vehicle_contact_length(task.get("vehicle"))
-            if cl is not None:
-                opts = dataclasses.replace(opts, contact_length=cl)
+        # a calibrated vehicle's fitted estimator settings, where the options do not set them
+        fitted = {k: v for k, v in vehicle_estimator_settings(task.get("vehicle")).items()
+                  if getattr(opts, k) is None}
+        if fitted:
+            opts = dataclasses.replace(opts, **fitted)
         cmap = task.get("channel_map")
         prof = analyze_log(task["path"], vehicle=vehicle, channel_map=list(cmap) if isinstance(cmap, (list, tuple))
                            else cmap, options=dataclasses.replace(opts, timestamps=True), dbc=task.get("dbc"))

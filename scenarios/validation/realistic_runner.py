@@ -582,13 +582,23 @@ KNOWLEDGE: dict = {
 }
 
 
+def sensor_cutoff(tp: TwinParams) -> float:
+    """The -3 dB frequency of the world's deflection sensors' anti-alias filter as their
+    spec states it (``ProfileParams.sensor_cutoff_hz``; what the user knows of their
+    sensors, like the travel convention): a Butterworth filter's cutoff, 0 for the
+    linear simulator's flat FIR or none (the estimator models a 2nd-order filter, the
+    twin's potentiometer)."""
+    ch = tp.sensors.defl_front
+    return float(ch.cutoff_hz) if ch.filter == "butterworth" else 0.0
+
+
 def knowledge_run_args(name: str, scn: RealisticScenario) -> dict:
     """The keyword arguments of :func:`run` for a ``KNOWLEDGE`` entry."""
     if name not in KNOWLEDGE:
         raise ValueError(f"knowledge: unknown {name!r}; valid: {', '.join(KNOWLEDGE)}")
     kw = dict(KNOWLEDGE[name][1])
     if kw.get("profile_options") == "hold":
-        opts = {**hold_options(catalogue(scn)[0]), "absolute_travel": "world"}
+        opts = {**hold_options(catalogue(scn)[0]), "absolute_travel": "world", "sensor_cutoff_hz": "world"}
         if "contact_length" in kw:
             opts["contact_length"] = kw.pop("contact_length")
         kw["profile_options"] = opts
@@ -652,7 +662,7 @@ def estimator_vehicle(scn: RealisticScenario, world: str, knowledge: str = "nomi
     rides = [ride] + [r for r, _ in constant_rides(scn, world, calibration_seed, constant_roads(scn, calibration_seed),
                                                    Path(workdir))]
     contact = fit_contact([r.signals for r in rides], fit.vehicle, absolute_travel=tp.sensors.absolute_travel,
-                          buffer_s=scn.buffer_s)
+                          buffer_s=scn.buffer_s, sensor_cutoff_hz=sensor_cutoff(tp))
     return fit.vehicle, {"vehicle": fit.vehicle.to_dict(), "seed": int(calibration_seed), "fit": fit.to_dict(),
                          "contact": None if contact is None else contact.to_dict(),
                          "contact_length_m": None if contact is None else contact.contact_length}
@@ -761,6 +771,8 @@ def run(config, seeds=None, out=None, progress=True, *, quick=False, worlds=None
             opts = dict(profile_options or {})
             if opts.get("absolute_travel") == "world":
                 opts["absolute_travel"] = world_params(world, catalogue(scn)[1]).sensors.absolute_travel
+            if opts.get("sensor_cutoff_hz") == "world":
+                opts["sensor_cutoff_hz"] = sensor_cutoff(world_params(world, catalogue(scn)[1]))
             if opts.get("contact_length") == "vehicle":
                 opts["contact_length"] = tyre_contact_length(models[world].params)
             elif opts.get("contact_length") == "fitted":  # what calibrate fitted on the calibration ride

@@ -600,9 +600,10 @@ def test_analyze_without_truth_imports_no_plotting_and_no_ride_models(clean, tmp
 
 
 def test_a_calibrated_contact_length_reaches_the_profile_estimator(ride_files, tmp_path, capsys):
-    """The vehicle TOML's [estimator] contact_length (what roadclass calibrate writes)
-    is the real-bike options' contact length; --contact-length [mm] overrides it; an
-    unknown key of that table is an error naming it."""
+    """The vehicle TOML's [estimator] contact_length and sensor_cutoff_hz (what roadclass
+    calibrate writes) are the real-bike options' contact length and sensor filter;
+    --contact-length [mm] and --sensor-cutoff [Hz] override them; an unknown key of that
+    table is an error naming it."""
     log, _ = ride_files
     short = tmp_path / "short.csv"
     lines = log.read_text().splitlines()
@@ -618,6 +619,15 @@ def test_a_calibrated_contact_length_reaches_the_profile_estimator(ride_files, t
                            "--quiet"]) == 0
     assert json.loads((out / "usage_profile.json").read_text())["estimators"]["profile"]["hold"][
         "contact_length_m"] == pytest.approx(0.1)
+    veh.write_text("[vehicle]\nm_s = 283.0\n\n[estimator]\ncontact_length = 0.2\nsensor_cutoff_hz = 30.0\n")
+    out = tmp_path / "d"
+    assert cli_main_quiet(["analyze", short, "--vehicle", veh, "--out", out, "--quiet"]) == 0
+    hold = json.loads((out / "usage_profile.json").read_text())["estimators"]["profile"]["hold"]
+    assert hold["sensor_cutoff_hz"] == 30.0 and hold["contact_length_m"] == 0.2
+    out = tmp_path / "e"
+    assert cli_main_quiet(["analyze", short, "--vehicle", veh, "--sensor-cutoff", "0", "--out", out, "--quiet"]) == 0
+    assert json.loads((out / "usage_profile.json").read_text())["estimators"]["profile"]["hold"][
+        "sensor_cutoff_hz"] == 0.0
     veh.write_text("[vehicle]\nm_s = 283.0\n\n[estimator]\ncontact = 0.2\n")
     rc, _, err = _main(["analyze", short, "--vehicle", veh, "--out", tmp_path / "c", "--quiet"], capsys)
     assert rc == 2 and "unknown key(s) contact" in err and len(err.strip().splitlines()) == 1
