@@ -544,7 +544,8 @@ def _knowledge_tables(rob: dict) -> list:
     cfgs = rob.get("configs") or []
     if len(cfgs) < 2:
         return []
-    out = [Para("What the estimator knows: " + "; ".join(f"'{c['name']}' = {c['label']}" for c in cfgs) + ". "
+    out = [Para("What the estimator knows: " + "; ".join(
+        f"'{c['name']}' = {c['label']}" + (f" ({c['sample']})" if c.get("sample") else "") for c in cfgs) + ". "
                 "A buffer rejected by a validity check (lift-off, travel limit, clipping, impulsive) stays "
                 "unclassified with its reason; with the deflections it keeps its estimate as a lower bound "
                 "(\"at least F\"), counted as bounded, not as classified.", "note")]

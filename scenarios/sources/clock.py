@@ -49,6 +49,14 @@ PRIME = 32
 MIN_FIT = 8
 
 
+def _intercept_weights(m: int) -> np.ndarray:
+    """Weights c_k of the least-squares line's value at the last of m equally spaced
+    points (x_k = k - (m - 1), k = 0 ... m - 1): c_k = 1/m + (0 - x̄)(x_k - x̄) / Σ(x - x̄)²."""
+    x = np.arange(m, dtype=float) - (m - 1)
+    xm = x.mean()
+    return 1.0 / m + (0.0 - xm) * (x - xm) / np.sum((x - xm) ** 2)
+
+
 class ClockRegulariser:
     """Causal regularisation of one channel's time stamps (module docstring).
 
@@ -152,20 +160,38 @@ class ClockRegulariser:
             jj = np.concatenate((np.zeros(pad, np.int64), jj))
             tt = np.concatenate((np.zeros(pad), tt))
             ss = np.concatenate((np.full(pad, -1, np.int64), ss))
+        keep = m - 1
+        if not emit:  # into the window only
+            self._j, self._t, self._seg = jj[-keep:].copy(), tt[-keep:].copy(), ss[-keep:].copy()
+            self._last_out = float(t[-1])
+            return t.copy()
+        # rows whose window holds m consecutive clock ticks of one fit (no dropped frame,
+        # no new fit): the line's value at the sample is a fixed weighted sum of the m
+        # stamps (the least-squares intercept), one correlation for all of them
         win = np.lib.stride_tricks.sliding_window_view
-        W_j, W_t, W_s = win(jj, m), win(tt, m), win(ss, m)  # (n, m); row i ends at new sample i
-        w = (W_s == seg[:, None]).astype(float)
-        x = (W_j - j[:, None]).astype(float)  # index relative to the sample itself
-        y = W_t - t[:, None]  # stamp relative to its own
-        s0 = w.sum(1)
-        s1 = (w * x).sum(1)
-        s2 = (w * x * x).sum(1)
-        sy = (w * y).sum(1)
-        sxy = (w * x * y).sum(1)
-        den = s0 * s2 - s1 * s1
-        with np.errstate(invalid="ignore", divide="ignore"):
-            b = (s0 * sxy - s1 * sy) / den
-            a = (sy - b * s1) / s0  # the line at x = 0, relative to the raw stamp
+        W_j, W_s = win(jj, m), win(ss, m)  # (n, m); row i ends at new sample i
+        steady = (W_j[:, 0] == j - (m - 1)) & (W_s[:, 0] == seg)
+        a = np.full(n, np.nan)
+        if steady.any():
+            fitted = np.correlate(tt, _intercept_weights(m), mode="valid")  # row i: the window ending at i
+            a[steady] = fitted[steady] - t[steady]
+        rest = ~steady
+        if rest.any():  # the others: the least-squares line through their fit's samples
+            W_t = win(tt, m)[rest]
+            w = (W_s[rest] == seg[rest, None]).astype(float)
+            x = (W_j[rest] - j[rest, None]).astype(float)  # index relative to the sample itself
+            y = W_t - t[rest, None]  # stamp relative to its own
+            s0 = w.sum(1)
+            s1 = (w * x).sum(1)
+            s2 = (w * x * x).sum(1)
+            sy = (w * y).sum(1)
+            sxy = (w * x * y).sum(1)
+            den = s0 * s2 - s1 * s1
+            with np.errstate(invalid="ignore", divide="ignore"):
+                b_ = (s0 * sxy - s1 * sy) / den
+                a_r = (sy - b_ * s1) / s0  # the line at x = 0, relative to the raw stamp
+            a[rest] = np.where(s0 >= MIN_FIT, a_r, np.nan)
+        s0 = np.full(n, float(m))  # (the rows with fewer samples are NaN above)
         use = (s0 >= MIN_FIT) & np.isfinite(a) & (np.abs(a) <= 0.45 * self.dt) & emit
         out = np.where(use, t + np.where(use, a, 0.0), t)
         prev = -np.inf if t_prev is None else self._last_out
@@ -176,7 +202,6 @@ class ClockRegulariser:
         if use.any():
             self.max_shift = max(self.max_shift, float(np.abs(out - t).max()))
         self._last_out = float(out[-1])
-        keep = m - 1
         self._j, self._t, self._seg = jj[-keep:].copy(), tt[-keep:].copy(), ss[-keep:].copy()
         return out
 

@@ -572,6 +572,11 @@ def _hills_part(seeds, quick: bool, progress: bool, checks: list, timing: dict) 
 
 
 # ---------------------------------------------------------------------------- robustness
+def _seeds_phrase(seeds) -> str:
+    seeds = list(seeds)
+    return f"seed {seeds[0]}" if len(seeds) == 1 else "seeds " + ", ".join(str(x) for x in seeds)
+
+
 def robustness_scenario(quick: bool) -> realistic_runner.RealisticScenario:
     """The realistic run of the report: the scenario's quick subset (``quick``), or that
     subset with every effect of the scenario alone on the constant-speed track, at the
@@ -611,19 +616,27 @@ def _robustness_part(quick: bool, progress: bool, timing: dict) -> dict:
     scn = robustness_scenario(quick)
     _say(progress, f"robustness: {scn.name}, worlds {', '.join(scn.worlds())}, tracks {', '.join(scn.tracks)}")
     configs = []
+    full = realistic_runner.RealisticScenario.from_config(load_scenario(SCENARIOS["robustness"]))
     for name, (label, kw) in ROBUSTNESS_CONFIGS.items():
-        kw = realistic_runner.knowledge_run_args(name, scn)
+        # the most the estimator knows (the last configuration, whose numbers the targets
+        # table and tests/scenarios/validation/test_realistic_targets.py hold) on the
+        # whole held-out set: both seeds, both tracks
+        scn_c = full if (name == list(ROBUSTNESS_CONFIGS)[-1] and not quick) else scn
+        kw = realistic_runner.knowledge_run_args(name, scn_c)
         if kw.get("vehicle_knowledge") == "calibrated":  # on the full scenario's rides, not the cut-down ones
             kw["calibration_scenario"] = load_scenario(SCENARIOS["robustness"])
         _say(progress, f"robustness: what the estimator knows: {name}")
-        res = realistic_runner.run(scn, progress=progress, **kw)
+        res = realistic_runner.run(scn_c, progress=progress, **kw)
         pooled = []
         for w in scn.worlds():
             for v in scn.variants:
                 for sname in scn.sensor_sets:
                     cell = [r for r in res.rows if (r["world"], r["variant"], r["sensor_set"]) == (w, v, sname)]
                     pooled.append({"world": w, "variant": v, "sensor_set": sname, **pool_tracks(cell)})
+        sample = (f"{_seeds_phrase(res.seeds)}, track{'s' if len(scn_c.tracks) > 1 else ''} "
+                  f"{' + '.join(scn_c.tracks)}")
         configs.append({"name": name, "label": label, "pooled": pooled, "wall_time_s": res.timing["total_s"],
+                        "sample": sample,
                         "calibration": {w: {"seed": c.get("seed"), "payload_kg": (c.get("fit") or {}).get("payload_mass_kg"),
                                             "contact_length_m": c.get("contact_length_m")}
                                         for w, c in res.calibration.items()},
@@ -642,7 +655,8 @@ def _robustness_part(quick: bool, progress: bool, timing: dict) -> dict:
             "variants": list(scn.variants),
             "sensor_sets": [{"name": k, "channels": list(v)} for k, v in scn.sensor_sets.items()],  # in order
             "rows": rows, "pooled": pooled, "diagnostics": res.diagnostics,
-            "configs": [{k: c[k] for k in ("name", "label", "pooled", "calibration", "wall_time_s")} for c in configs],
+            "configs": [{k: c[k] for k in ("name", "label", "sample", "pooled", "calibration", "wall_time_s")}
+                        for c in configs],
             "wall_time_s": float(sum(c["wall_time_s"] for c in configs))}
 
 
@@ -764,8 +778,9 @@ def robustness_knowledge_finding(rob: dict) -> str | None:
 def robustness_checks(rob: dict) -> list:
     """Issue 9's targets (``targets.REALISTIC`` for the deflections, our
     ``targets.REALISTIC_IMU`` for the IMU) as rows of the Robustness section's targets
-    table (in the layout of the checks; no test holds them), on the last
-    configuration of ``rob["configs"]`` (the most the estimator knows) and the variant
+    table (in the layout of the checks; tests/scenarios/validation/
+    test_realistic_targets.py holds them on the same run), on the last configuration of
+    ``rob["configs"]`` (the most the estimator knows; the whole held-out set) and the variant
     ``roadclass analyze`` picks for the sensor set (``"auto"``: ``"ml"`` with
     deflections, ``"robust"`` for an IMU alone): all effects together (accuracy, share
     classified, errors of 2+ classes), the worst effect alone, the ideal world."""
@@ -779,7 +794,7 @@ def robustness_checks(rob: dict) -> list:
             continue
         cells = {r["world"]: r for r in last["pooled"] if r["sensor_set"] == sname and r["variant"] == variant}
         src = "scenarios/validation/targets.py: " + ("REALISTIC" if sname == "deflections" else "REALISTIC_IMU")
-        where = f"'{last['name']}', '{variant}', {sname}"
+        where = f"'{last['name']}', '{variant}', {sname}" + (f"; {last['sample']}" if last.get("sample") else "")
         a = cells.get(realistic_runner.WORLD_ALL)
         if a is not None:
             acc = a["accuracy"]
