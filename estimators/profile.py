@@ -117,22 +117,26 @@ Validity (``ProfileParams.validity``, each check by name; reasons in ``VALIDITY_
 The thresholds are physical (sag, travel, g, the Gaussian's kurtosis) with margins; they
 were checked on the twin's tuning seeds 9201-9203 only.
 
-Measured once at the end on the held-out seeds 9101-9102 of ``realistic.toml`` (1 s
-buffers, A-H ramp and constant speeds pooled; :func:`hold_options`, ``absolute_travel``
-as the world's sensors; accuracy of classified buffers, share of distance classified,
-errors of 2+ classes), ``"ml"``: deflections -- ideal 99.8 % / 100 % / 0 -> 98.3 % / 89 % /
-0, contact patch 73.8 -> 99.0 %, lift-off 82.9 -> 98.5 %, end stops 96.6 -> 98.3 %, all
-effects 64.5 % / 100 % / 29 -> 95.2 % / 87 % / 0; IMU -- end stops 84.3 % / 20 -> 98.4 % /
-0, engine vibration 79.5 % / 181 -> 89.8 % / 1, all 50.5 % / 118 -> 81.1 % / 2 (90 %
-classified).  With the vehicle and the contact length calibrated on tuning seed 9201
-(``estimators.calibrate``, :func:`fit_contact_length`; ``roadclass validate realistic
---knowledge calibrated``), ``"ml"``, deflections: ideal 99.8 %, each effect alone
-97.0 % (sensor errors) ... 99.9 %, all effects 94.5 % / 87 % (+ 12 % with a lower
-bound, 449 of 455 held) / 0.  Issue 9's all-effects targets (>= 97 %, >= 90 % of the
-distance) are not met: the remaining errors read one class smoother on B-E (the
-potentiometers' causal filter and fork friction), and the checks reject G/H and the
-rough classes at speed (the spring at top-out or full travel), ~11-13 % of the
-distance, which keeps a lower bound.
+Measured on the held-out seeds 9101-9102 of ``realistic.toml`` (1 s buffers, A-H ramp
+and constant speeds pooled; accuracy of the classified buffers / share of the distance
+classified (+ share with a lower bound) / errors of 2+ classes; ``"ml"``, deflections;
+``roadclass validate realistic --knowledge ...``): with the paper's defaults (nominal
+bike, no checks) ideal 99.8 % / 100 % / 0, contact patch 73.8 %, lift-off 82.9 %, all
+effects 60.8 % / 100 % / 29; with :func:`hold_options` (``absolute_travel`` and
+``sensor_cutoff_hz`` as the world's sensors) ideal 98.0 % / 93 % (+7) / 0, every effect
+alone 95.4-98.3 %, all 96.8 % / 92 % (+8) / 0; with the vehicle and the contact length
+calibrated on tuning seed 9201 (``estimators.calibrate``, :func:`fit_contact_length`)
+ideal 99.6 %, every effect alone 97.6 % (lift-off) ... 99.9 %, all effects 96.9 % / 92 %
+(+8, 329 of 334 bounds held) / 0 (tests/scenarios/validation/test_realistic_targets.py).
+Issue 9's targets not reached: all effects >= 97 % (96.9 %) and the lift-off world
+alone >= 98 % (97.6 %).  What the remaining all-effects errors are, on tuning seeds
+9203-9204: B read as A at speed, half of them fork friction (the linear model has no
+stick phase), half the CAN bus; the rejected distance is mostly G and H (at top-out or
+full travel for more than a tenth of the buffer), whose lower bounds hold.  The steps
+there, same seeds, all effects: 94.7 % / 87.3 % (every check strict, no sensor filter)
+-> 94.7 % / 91.4 % (``limit_share`` 0.1) -> 96.2 % (the sensors' 30 Hz filter in E and
+the contact length fitted for it, on the buffers above the noise floor) -> 96.9 %
+(the reader puts the CAN stamps back on the sensor's clock).
 
 "No data" in a band: no usable bin inside the band edges n_c/√2 ... n_c√2 (for the
 paper variant: no bin with f > 0 at all).  A buffer with fewer than ``min_bands``

@@ -510,14 +510,18 @@ def _robustness(data: dict) -> Section | None:
                             [[t["item"], t["ours"], t["threshold"], _verdict(t["passed"]), t.get("note", "")]
                              for t in rob["targets"]], verdict_col=3,
                             note="Targets of scenarios/validation/targets.py (REALISTIC, REALISTIC_IMU) on this "
-                                 "run's cells; no test holds them while they are not reached."))
+                                 "run's cells; tests/scenarios/validation/test_realistic_targets.py holds them "
+                                 "(marked as expected to fail, strictly, where not reached)."))
     trows = []
     for r in rob["rows"]:
         trows.append([r["world"], r["track"], f"'{r['variant']}'", r["sensor_set"], _pc(r["accuracy"], 1),
                       f"{100 * r['ci95'][0]:.1f}-{100 * r['ci95'][1]:.1f} %" if r["ci95"][0] is not None else "–",
                       str(r["n"]), _pc(r["share_classified"], 1), _bias(r["bias_classes"]), str(r["errors_2plus"])])
-    blocks.append(Table("Every cell, per track", ["World", "Track", "Variant", "Sensors", "Accuracy", "95 % CI (Wilson)",
-                                                 "Buffers", "Classified", "Bias", "2+ errors"], trows))
+    c0 = (rob.get("configs") or [{}])[0]  # the rows are the first configuration's
+    which = "" if not c0.get("name") else f" ('{c0['name']}'" + (f"; {c0['sample']}" if c0.get("sample") else "") + ")"
+    blocks.append(Table("Every cell, per track" + which, ["World", "Track", "Variant", "Sensors", "Accuracy",
+                                                          "95 % CI (Wilson)", "Buffers", "Classified", "Bias",
+                                                          "2+ errors"], trows))
     drows = []
     diag = rob.get("diagnostics", {})
     for w in worlds:

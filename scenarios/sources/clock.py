@@ -8,9 +8,11 @@ face value costs twice when a channel is put on the common time base: the value 
 placed at the wrong instant (an error e = x'(t) d, white, growing with the signal's
 high frequencies), and each grid value becomes an interpolation between two samples
 at a random fraction of their interval, which takes up to a few tens of per cent of
-the power near the Nyquist frequency.  On the reality twin's bus (0.5 ms jitter at
-100 Hz, tuning seeds 9203-9204) this made a smooth road at speed read up to a class
-smoother and the tyre contact length fit 0.11 m instead of 0.18 m.
+the power near the Nyquist frequency (a 30 Hz sine read with 0.5 ms of jitter: its
+amplitude 0.95, with the clock 0.98; tests/scenarios/sources/test_clock.py).  On the
+reality twin's bus (0.5 ms jitter at 100 Hz) it made smooth roads at speed read
+smoother: all effects, tuning seeds 9203-9204, ``"ml"`` on the deflections, 96.2 % of
+the buffers right without the clock, 96.9 % with it.
 
 :class:`ClockRegulariser` recovers the sampling instants: each sample's index on the
 sensor's clock is counted from the intervals (j += round(dt_i / dt), so dropped frames
@@ -29,6 +31,14 @@ is left untouched, bit for bit).  A gap longer than the channel's gap threshold 
 a new fit (the count of missed samples is not trusted across it); a fitted stamp more
 than 0.45 dt from its raw one, or one that would not keep the stamps increasing, is
 not used (the raw stamp is kept).
+
+A channel's first ``PRIME`` samples keep their stamps (they start the fit); the line
+through them gives the clock's tick at the first sample (:attr:`ClockRegulariser.
+origin`), where the common time base starts, so that the regularised samples fall on
+grid times and are not interpolated at all.  Cost: the windows of 64 consecutive ticks
+are one correlation with the fixed least-squares weights, the others (after a dropped
+frame or a new fit) an explicit fit each; 0.23 s per hour of a 100 Hz channel with 0.2 %
+of its frames dropped on this machine.
 """
 from __future__ import annotations
 

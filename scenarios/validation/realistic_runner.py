@@ -40,25 +40,19 @@ uses (``estimators.profile.tyre_contact_length``; a payload lengthens the patch)
 fitted on the calibration seed's ramp and constant-speed rides
 (``estimators.calibrate.fit_contact``, as ``roadclass calibrate`` does on its ride).
 
-Measured once on the held-out seeds 9101-9102 (calibration ride: tuning seed 9201;
-``estimators.profile.hold_options`` with ``absolute_travel = "world"`` and
-``contact_length = "vehicle"``; ramp and constant tracks pooled; accuracy of the
-classified buffers / errors of 2+ classes, nominal -> calibrated): world ``"payload"``
--- ml deflections 97.9 -> 98.2 % / 0 -> 0, ml IMU 91.3 -> 98.2 % / 0 -> 0, robust IMU
-82.1 -> 94.5 % / 1 -> 3; world ``"all"`` -- ml deflections 94.6 -> 94.7 % / 0 -> 0,
-robust IMU 74.7 -> 89.8 % / 2 -> 2, ml IMU 81.1 -> 70.8 % / 2 -> 9 (reads rougher: the
-nominal's missing payload had hidden the IMU's noise), robust both 87.9 -> 92.8 %;
-``"ideal"`` unchanged (fitted payload +0.2 kg).  The share of distance classified does
-not change (86-90 %).  ``"oracle"`` scores within about 1 point of ``"calibrated"``
-everywhere: the payload is found; the deflections' remaining errors in ``"all"`` (one
-class smoother on B-E) are not the payload's.  Ablation on tuning seeds 9202-9205
-("ml", deflections, calibrated vehicle, the world ``"all"`` with one thing taken out):
-all 94.3 %; the potentiometers' causal 30 Hz Butterworth anti-alias filter replaced by
-the delay-compensated FIR 97.3 % (with the nominal vehicle 97.2 %); without the sensor
-errors 97.2 %, without friction 96.3 %, without the contact patch 96.0 %; without
-quantisation, noise, end stops, lift-off, progressive springs or damper asymmetry
-93.5-94.8 % -- the sensor filter, which the estimator's transfer functions lack, is the
-largest remaining cause.
+``profile_options`` may also give ``sensor_cutoff_hz = "world"``: the deflection
+sensors' anti-alias cutoff as the world's potentiometer spec states it
+(:func:`sensor_cutoff`; the ``"hold"`` and ``"calibrated"`` knowledge do), and the
+contact length is then fitted for that filter.
+
+Measured on the held-out seeds 9101-9102 (calibration ride: tuning seed 9201; ramp and
+constant tracks pooled; accuracy of the classified buffers / errors of 2+ classes;
+nominal -> hold -> calibrated; the full table is in the README): ``"ml"`` on the
+deflections -- ideal 99.8 -> 98.0 -> 99.6 %, all effects 60.8 % / 29 -> 96.8 % / 0 ->
+96.9 % / 0 (92 % of the distance classified, + 8 % bounded); ``"robust"`` on the IMU --
+ideal 98.4 -> 94.4 -> 98.4 %, payload 77.7 -> 81.1 -> 97.7 %, all effects 59.8 % / 55 ->
+74.7 % / 3 -> 88.2 % / 3.  ``"oracle"`` scored within about 1 point of ``"calibrated"``
+(measured before the sensor filter was modelled): the payload is found.
 
 Tracks
 ------
@@ -576,8 +570,9 @@ def _pool_diag(diags: list) -> dict:
 KNOWLEDGE: dict = {
     "nominal": ("nominal bike, each variant's defaults (point contact, no checks)", {}),
     "hold": ("nominal bike + real-bike options (validity checks with lower bounds, the static tyre contact "
-             "filter, the line mask)", {"profile_options": "hold"}),
-    "calibrated": ("bike and tyre contact length calibrated on a tuning seed's rides + real-bike options",
+             "filter, the travel sensors' filter from their spec, the line mask)", {"profile_options": "hold"}),
+    "calibrated": ("bike and tyre contact length calibrated on a tuning seed's rides (for the travel sensors' "
+                   "filter from their spec) + real-bike options",
                    {"profile_options": "hold", "contact_length": "fitted", "vehicle_knowledge": "calibrated"}),
 }
 

@@ -646,7 +646,7 @@ def _robustness_part(quick: bool, progress: bool, timing: dict) -> dict:
     timing["robustness_s"] = time.perf_counter() - t0
     cfg = load_scenario(SCENARIOS["robustness"])
     return {"scenario": {"name": scn.name, "description": cfg.get("description", ""), "source": cfg["_source"],
-                         "vehicle": scn.vehicle, "payload": scn.payload, "seeds": res.seeds,
+                         "vehicle": scn.vehicle, "payload": scn.payload, "seeds": list(scn.seeds),
                          "tuning_seeds": list(scn.tuning_seeds), "buffer_s": scn.buffer_s,
                          "subset": "quick" if quick else "quick subset, every effect, constant-speed track",
                          "ramp": scn.ramp_scenario().to_dict() if "ramp" in scn.tracks else None,
@@ -757,10 +757,14 @@ def robustness_knowledge_finding(rob: dict) -> str | None:
         v1, _ = best(last, realistic_runner.WORLD_ALL)
     a0, a1 = cells(first, realistic_runner.WORLD_ALL)[v0], cells(last, realistic_runner.WORLD_ALL)[v1]
     t = targets.REALISTIC
-    txt = (f"What the estimator knows, all effects together (sensors '{sname}', the variant analyze picks, "
-           f"n = {a1['n']} buffers): "
-           f"'{first['name']}' {_pct(a0['accuracy'])} ('{v0}', {_pct(a0['share_classified'])} classified) -> "
-           f"'{last['name']}' {_pct(a1['accuracy'])} ('{v1}', {_pct(a1['share_classified'])} classified"
+    def sample(c, a):
+        return f"{c['sample']}, n = {a['n']}" if c.get("sample") else f"n = {a['n']}"
+
+    txt = (f"What the estimator knows, all effects together (sensors '{sname}', the variant analyze picks): "
+           f"'{first['name']}' {_pct(a0['accuracy'])} ('{v0}', {_pct(a0['share_classified'])} classified; "
+           f"{sample(first, a0)}) -> "
+           f"'{last['name']}' {_pct(a1['accuracy'])} ('{v1}', {sample(last, a1)}, "
+           f"{_pct(a1['share_classified'])} classified"
            + (f" + {_pct(a1['share_bounded'])} bounded, {a1['bounds']['right']} of {a1['bounds']['n']} bounds held"
               if a1.get("share_bounded") else "")
            + f", {a1['errors_2plus']} error(s) of 2+ classes); the issue's targets: >= {_pct(t['all_accuracy'])} "

@@ -231,10 +231,11 @@ def test_knowledge_finding_compares_the_first_and_last_configuration_with_the_ta
         if r["sensor_set"] == "deflections" and r["variant"] == "ml":
             r.update(accuracy=0.98 if r["world"] == "all" else 0.996, share_classified=0.91, share_bounded=0.08,
                      bounds={"n": 50, "right": 49}, errors_2plus=0)
-    rob["configs"] = [{"name": "nominal", "pooled": rob["pooled"]}, {"name": "calibrated", "pooled": better}]
+    rob["configs"] = [{"name": "nominal", "pooled": rob["pooled"], "sample": "seed 9101, track constant"},
+                      {"name": "calibrated", "pooled": better}]
     text = report_runner.robustness_knowledge_finding(rob)
-    assert "the variant analyze picks, n = 100 buffers" in text
-    assert "'nominal' 50.00 % ('ml', 90.00 % classified) -> 'calibrated' 98.00 % ('ml', 91.00 % classified" in text
+    assert ("'nominal' 50.00 % ('ml', 90.00 % classified; seed 9101, track constant, n = 100) -> 'calibrated' "
+            "98.00 % ('ml', n = 100, 91.00 % classified") in text
     assert "+ 8.00 % bounded, 49 of 50 bounds held, 0 error(s)" in text
     assert f">= {100 * targets.REALISTIC['all_accuracy']:.2f} % right" in text and "-- met" in text
     assert "ideal world with 'calibrated' ('ml'): 99.60 % (target >= 99.50 %)" in text
