@@ -54,52 +54,38 @@ def _mark(short: dict, item: str):
     return ()
 
 
-def _params(short: dict, items) -> list:
-    return [pytest.param(i, marks=_mark(short, i)) for i in items]
-
-
 ALL_ITEMS = ("all_accuracy", "all_classified", "all_errors_2plus")
 
 
-@pytest.mark.parametrize("world", _params(SHORT_DEFLECTIONS, EFFECTS))
-def test_each_effect_alone_deflections(cells, world):
-    assert cells[(world, "ml", "deflections")]["accuracy"] >= targets.REALISTIC["each_accuracy"]
+#: sensor set -> (the variant analyze picks, the targets, what is short of them)
+SETS: dict = {"deflections": ("ml", targets.REALISTIC, SHORT_DEFLECTIONS),
+              "imu": ("robust", targets.REALISTIC_IMU, SHORT_IMU)}
 
 
-@pytest.mark.parametrize("world", _params(SHORT_DEFLECTIONS, ["ideal"]))
-def test_ideal_world_deflections(cells, world):
-    assert cells[(realistic_runner.WORLD_IDEAL, "ml", "deflections")]["accuracy"] >= targets.REALISTIC["ideal_accuracy"]
+def _cases(items) -> list:
+    return [pytest.param(sname, i, marks=_mark(short, i), id=f"{sname}-{i}")
+            for sname, (_, _, short) in SETS.items() for i in items]
 
 
-@pytest.mark.parametrize("what", _params(SHORT_DEFLECTIONS, ALL_ITEMS))
-def test_all_effects_deflections(cells, what):
-    c = cells[(realistic_runner.WORLD_ALL, "ml", "deflections")]
-    t = targets.REALISTIC[what]
+@pytest.mark.parametrize("sname, world", _cases(EFFECTS))
+def test_each_effect_alone(cells, sname, world):
+    variant, tgt, _ = SETS[sname]
+    assert cells[(world, variant, sname)]["accuracy"] >= tgt["each_accuracy"]
+
+
+@pytest.mark.parametrize("sname, world", _cases(["ideal"]))
+def test_ideal_world(cells, sname, world):
+    variant, tgt, _ = SETS[sname]
+    assert cells[(realistic_runner.WORLD_IDEAL, variant, sname)]["accuracy"] >= tgt["ideal_accuracy"]
+
+
+@pytest.mark.parametrize("sname, what", _cases(ALL_ITEMS))
+def test_all_effects(cells, sname, what):
+    variant, tgt, _ = SETS[sname]
+    c = cells[(realistic_runner.WORLD_ALL, variant, sname)]
     if what == "all_accuracy":
-        assert c["accuracy"] >= t
+        assert c["accuracy"] >= tgt[what]
     elif what == "all_classified":
-        assert c["share_classified"] >= t
+        assert c["share_classified"] >= tgt[what]
     else:
-        assert c["errors_2plus"] <= t
-
-
-@pytest.mark.parametrize("world", _params(SHORT_IMU, EFFECTS))
-def test_each_effect_alone_imu(cells, world):
-    assert cells[(world, "robust", "imu")]["accuracy"] >= targets.REALISTIC_IMU["each_accuracy"]
-
-
-@pytest.mark.parametrize("world", _params(SHORT_IMU, ["ideal"]))
-def test_ideal_world_imu(cells, world):
-    assert cells[(realistic_runner.WORLD_IDEAL, "robust", "imu")]["accuracy"] >= targets.REALISTIC_IMU["ideal_accuracy"]
-
-
-@pytest.mark.parametrize("what", _params(SHORT_IMU, ALL_ITEMS))
-def test_all_effects_imu(cells, what):
-    c = cells[(realistic_runner.WORLD_ALL, "robust", "imu")]
-    t = targets.REALISTIC_IMU[what]
-    if what == "all_accuracy":
-        assert c["accuracy"] >= t
-    elif what == "all_classified":
-        assert c["share_classified"] >= t
-    else:
-        assert c["errors_2plus"] <= t
+        assert c["errors_2plus"] <= tgt[what]
