@@ -35,10 +35,10 @@ not used (the raw stamp is kept).
 A channel's first ``PRIME`` samples keep their stamps (they start the fit); the line
 through them gives the clock's tick at the first sample (:attr:`ClockRegulariser.
 origin`), where the common time base starts, so that the regularised samples fall on
-grid times and are not interpolated at all.  Cost: the windows of 64 consecutive ticks
-are one correlation with the fixed least-squares weights, the others (after a dropped
-frame or a new fit) an explicit fit each; 0.23 s per hour of a 100 Hz channel with 0.2 %
-of its frames dropped on this machine.
+grid times and are not interpolated at all.  Cost: the stamps are put on the grid of
+clock ticks (a dropped frame's tick filled in linearly between its neighbours) and the
+line's value at each sample is then one correlation with the fixed least-squares
+weights of 64 ticks; only the first 63 samples of a fit get an explicit fit each.
 """
 from __future__ import annotations
 
@@ -154,7 +154,8 @@ class ClockRegulariser:
         new_fit = d > self.gap_s
         if t_prev is None:
             new_fit[0] = True
-        step = np.where(new_fit, 0, np.maximum(np.rint(d / self.dt), 1)).astype(np.int64)
+        # a new fit jumps m ticks, so that the ticks increase and no m-tick window spans two fits
+        step = np.where(new_fit, self.window, np.maximum(np.rint(d / self.dt), 1)).astype(np.int64)
         j0 = self._j[-1] if self._j.size else 0
         j = j0 + np.cumsum(step)
         seg = self._seg_now + np.cumsum(new_fit)
@@ -175,17 +176,25 @@ class ClockRegulariser:
             self._j, self._t, self._seg = jj[-keep:].copy(), tt[-keep:].copy(), ss[-keep:].copy()
             self._last_out = float(t[-1])
             return t.copy()
-        # rows whose window holds m consecutive clock ticks of one fit (no dropped frame,
-        # no new fit): the line's value at the sample is a fixed weighted sum of the m
-        # stamps (the least-squares intercept), one correlation for all of them
-        win = np.lib.stride_tricks.sliding_window_view
-        W_j, W_s = win(jj, m), win(ss, m)  # (n, m); row i ends at new sample i
-        steady = (W_j[:, 0] == j - (m - 1)) & (W_s[:, 0] == seg)
+        # rows whose last m clock ticks all lie in their fit: the ticks of dropped frames
+        # filled in by linear interpolation between their neighbours, the line's value at
+        # the sample is a fixed weighted sum of the m stamps (the least-squares intercept),
+        # one correlation over the tick grid for all of them
+        r0 = max(pad, 0)
+        jr, tr, sr = jj[r0:], tt[r0:], ss[r0:]  # the real samples: carried, then new
+        first = np.r_[True, sr[1:] != sr[:-1]]
+        start = jr[np.maximum.accumulate(np.where(first, np.arange(jr.size), 0))][-n:]  # tick the fit starts
+        steady = j - (m - 1) >= start
         a = np.full(n, np.nan)
         if steady.any():
-            fitted = np.correlate(tt, _intercept_weights(m), mode="valid")  # row i: the window ending at i
-            a[steady] = fitted[steady] - t[steady]
+            ticks = np.arange(jr[0], jr[-1] + 1)
+            on_grid = np.interp(ticks.astype(float), jr.astype(float), tr)
+            fitted = np.correlate(on_grid, _intercept_weights(m), mode="valid")  # entry k: ticks k ... k + m - 1
+            k = j[steady] - (m - 1) - jr[0]
+            a[steady] = fitted[k] - t[steady]
         rest = ~steady
+        win = np.lib.stride_tricks.sliding_window_view
+        W_j, W_s = win(jj, m), win(ss, m)  # (n, m); row i ends at new sample i
         if rest.any():  # the others: the least-squares line through their fit's samples
             W_t = win(tt, m)[rest]
             w = (W_s[rest] == seg[rest, None]).astype(float)
