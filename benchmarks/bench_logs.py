@@ -1,6 +1,8 @@
 """Reading logs: how many times faster than real time, and the memory of the 10 h MF4.
 
-Rows: a 1 h CSV read chunk by chunk (``iter_log``); and the whole reading layer --
+Rows: a 1 h CSV read chunk by chunk (``iter_log``), with exact and with CAN-jittered time
+stamps (the latter put back on the sensor's clock, ``scenarios.sources.clock``); and the
+whole reading layer --
 parse, units, resampling onto the time base, plausibility (``iter_log`` +
 ``PlausibilityChecker``, what ``analyze_log`` runs before the estimators) -- over the
 10 h log of ``bench_analyze`` (the default ride repeated, 100 Hz, seven channels) as
@@ -73,10 +75,14 @@ print(json.dumps({"wall_s": wall, "n": n, "maxrss_mb": hwm / 1024}))
 """
 
 
-def _write_log(path: Path) -> int:
-    """A 1 h, 100 Hz log with the six canonical channels besides time, in logger units."""
+def _write_log(path: Path, jitter: bool = False) -> int:
+    """A 1 h, 100 Hz log with the six canonical channels besides time, in logger units;
+    ``jitter``: time stamped at reception as on a CAN bus (2 ms latency, 0.5 ms
+    jitter, the reality twin's bus), which the reader puts back on the sensor's clock."""
     rng = np.random.default_rng(7)
     t = np.arange(int(DURATION_S * FS)) / FS
+    if jitter:
+        t = t + 0.002 + np.clip(np.random.default_rng(8).normal(0.0, 0.0005, t.size), -0.004, 0.004)
     speed = 20 + 5 * np.sin(2 * np.pi * t / 300)
     signals = {
         "time": t,
@@ -99,7 +105,7 @@ def _read(path: Path) -> int:
     return n
 
 
-def _read_1h() -> dict:
+def _read_1h(jitter: bool = False) -> dict:
     """Time ``iter_log`` over a 1 h log (360 000 rows x 7 columns, units converted).
 
     The ratio is real time over read time (3600 s / seconds to read), best of three
@@ -108,7 +114,7 @@ def _read_1h() -> dict:
     """
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "ride_1h.csv"
-        rows = _write_log(path)
+        rows = _write_log(path, jitter)
         size_mb = path.stat().st_size / 1e6
         best = float("inf")
         for _ in range(3):
@@ -121,7 +127,7 @@ def _read_1h() -> dict:
         peak_mb = tracemalloc.get_traced_memory()[1] / 1e6
         tracemalloc.stop()
     return {
-        "name": "CSV read 1 h log (chunked)",
+        "name": "CSV read 1 h log (chunked)" + (", CAN-jittered time stamps" if jitter else ""),
         "ratio": DURATION_S / best,
         "goal": "csv_1h",
         "fast_s": best,
@@ -180,7 +186,7 @@ def _read_10h() -> list[dict]:
 
 
 def run() -> list[dict]:
-    return [_read_1h()] + _read_10h()
+    return [_read_1h(), _read_1h(jitter=True)] + _read_10h()
 
 
 if __name__ == "__main__":
