@@ -126,16 +126,16 @@ effects 60.8 % / 100 % / 29; with :func:`hold_options` (``absolute_travel`` and
 ``sensor_cutoff_hz`` as the world's sensors) ideal 98.0 % / 93 % (+7) / 0, every effect
 alone 95.4-98.3 %, all 96.8 % / 92 % (+8) / 0; with the vehicle and the contact length
 calibrated on tuning seed 9201 (``estimators.calibrate``, :func:`fit_contact_length`)
-ideal 99.6 %, every effect alone 97.6 % (lift-off) ... 99.9 %, all effects 96.9 % / 92 %
+ideal 99.6 %, every effect alone 97.6 % (lift-off) ... 99.9 %, all effects 96.8 % / 92 %
 (+8, 329 of 334 bounds held) / 0 (tests/scenarios/validation/test_realistic_targets.py).
-Issue 9's targets not reached: all effects >= 97 % (96.9 %) and the lift-off world
+Issue 9's targets not reached: all effects >= 97 % (96.8 %) and the lift-off world
 alone >= 98 % (97.6 %).  What the remaining all-effects errors are, on tuning seeds
 9203-9204: B read as A at speed, half of them fork friction (the linear model has no
 stick phase), half the CAN bus; the rejected distance is mostly G and H (at top-out or
 full travel for more than a tenth of the buffer), whose lower bounds hold.  The steps
 there, same seeds, all effects: 94.7 % / 87.3 % (every check strict, no sensor filter)
 -> 94.7 % / 91.4 % (``limit_share`` 0.1) -> 96.2 % (the sensors' 30 Hz filter in E and
-the contact length fitted for it, on the buffers above the noise floor) -> 96.9 %
+the contact length fitted for it, on the buffers above the noise floor) -> 96.8 %
 (the reader puts the CAN stamps back on the sensor's clock).
 
 "No data" in a band: no usable bin inside the band edges n_c/√2 ... n_c√2 (for the
@@ -299,7 +299,8 @@ class ProfileParams:
         classified / accuracy: 87.3 / 94.7 % (0), 91.4 / 94.7 % (0.1), 92.9 / 94.8 %
         (0.2), 94.8 / 94.3 % (0.35, H read smoother); but the lift-off world alone
         (point contact) loses accuracy as the share grows: 98.6 % (0), 97.7 % (0.1),
-        96.9 % (0.2) -- a wheel in the air longer reads smoother.
+        96.9 % (0.2) -- a wheel in the air longer reads smoother (measured before the
+        reader put CAN stamps on the sensor's clock).
     sensor_cutoff_hz : float
         -3 dB frequency f_c [Hz] of the spring deflection sensors' anti-alias low-pass
         (a potentiometer's RC input stages), modelled as a 2nd-order Butterworth

@@ -12,7 +12,7 @@ the power near the Nyquist frequency (a 30 Hz sine read with 0.5 ms of jitter: i
 amplitude 0.95, with the clock 0.98; tests/scenarios/sources/test_clock.py).  On the
 reality twin's bus (0.5 ms jitter at 100 Hz) it made smooth roads at speed read
 smoother: all effects, tuning seeds 9203-9204, ``"ml"`` on the deflections, 96.2 % of
-the buffers right without the clock, 96.9 % with it.
+the buffers right without the clock, 96.8 % with it.
 
 :class:`ClockRegulariser` recovers the sampling instants: each sample's index on the
 sensor's clock is counted from the intervals (j += round(dt_i / dt), so dropped frames

@@ -132,7 +132,7 @@ class AnalyzeOptions:
         (default) -- the spring deflections when the log has any, else the IMU
         (``acc_body``, ``pitch_rate``); ``"all"`` -- every one the log has.  In the
         reality twin's all-effects world (held-out seeds, calibrated) the deflections
-        alone were right for 96.9 % of the classified buffers, deflections + IMU for
+        alone were right for 96.8 % of the classified buffers, deflections + IMU for
         86.2 % (``"ml"``): the IMU adds what is not the road (engine, gravity, friction).
     contact_length : float or None
         Tyre contact length for ``hold`` [m]; None (default): the vehicle's static
