@@ -1347,7 +1347,10 @@ def fit_contact_length(logs, params: ProfileParams | None = None, model: FullVeh
     grid value, quarter octaves apart): the contact filter acts at a spatial frequency
     n L, the sensor's at a temporal f = n v, so rides over a range of speeds tell them
     apart.  Without it the contact length absorbs the sensor's filter (twin, all
-    effects, tuning seed 9201: 0.215 m fitted for the tyre's 0.158 m; jointly ...).
+    effects, calibration seed 9201: 0.215 m fitted for the tyre's static 0.158 m; with
+    the 30 Hz filter given, 0.187 m).  The joint fit finds a single filter (sensor-error
+    world: 34.3 Hz for 30 Hz) but not beside friction and the contact patch (all
+    effects: none, 0.24 m): give the sensors' spec where it is known.
 
     The fitted L is *effective*: whatever removes the road's short wavelengths from
     the response in the same way -- the tyre's envelope, but also fork friction --
@@ -1426,14 +1429,14 @@ def fit_contact_length(logs, params: ProfileParams | None = None, model: FullVeh
         raise ValueError("fit_contact_length: no buffer the estimator would classify (too short, too slow, "
                          "or every buffer failed a check)")
     vbar, resp = np.concatenate(kept_v), np.concatenate(kept_r)
-    floor = core.noise_floor(core.periodogram(resp))
+    P = core.periodogram(resp)  # the same for every core of the fit (one window, one buffer length)
+    floor = core.noise_floor(P)
 
-    def evidence(c: _Core, f_top: float):
+    def evidence(f_top: float):
         """The buffers whose mean periodogram over f_top / 2 ... f_top stands FIT_SNR
         above the sensors' noise floor on every sensor (noise flattens a roll-off: it
         reads as "no filter")."""
-        P = c.periodogram(resp)
-        top = (c.f > f_top / 2) & (c.f <= f_top)
+        top = (core.f > f_top / 2) & (core.f <= f_top)
         keep = (P[:, :, top].mean(2) / np.maximum(floor, 1e-300)[None, :] >= FIT_SNR).all(1)
         if not keep.any():
             raise ValueError(f"fit_contact_length: no buffer whose response at {f_top / 2:g}-{f_top:g} Hz is "
@@ -1448,7 +1451,7 @@ def fit_contact_length(logs, params: ProfileParams | None = None, model: FullVeh
 
     # stage 1, the cutoff (when not given): every candidate on the same bins, to f_max
     if fc.size > 1:
-        prof = nll(core, *evidence(core, cfg.f_max_hz), fc).min(axis=0)  # profile likelihood of the cutoff
+        prof = nll(core, *evidence(cfg.f_max_hz), fc).min(axis=0)  # profile likelihood of the cutoff
         cbest = int(np.argmin(prof))
         cut_rel = prof - prof.min()
         cut = float(fc[cbest])
@@ -1460,16 +1463,16 @@ def fit_contact_length(logs, params: ProfileParams | None = None, model: FullVeh
     # above it: there the sensor noise and the time-stamp jitter of the bus, divided by
     # the filter's small gain, outweigh the response)
     core2 = _core_for(dataclasses.replace(cfg, sensor_cutoff_hz=cut), model) if cut > 0 else core
-    v2, r2 = evidence(core2, min(cut, cfg.f_max_hz) if cut > 0 else cfg.f_max_hz)
-    used = int(v2.size)
-    total = nll(core2, v2, r2, np.array([cut]))[:, 0]
+    v_fit, r_fit = evidence(min(cut, cfg.f_max_hz) if cut > 0 else cfg.f_max_hz)
+    used = int(v_fit.size)
+    total = nll(core2, v_fit, r_fit, np.array([cut]))[:, 0]
     i = int(np.argmin(total))
     best = float(g[i])
     if 0 < i < g.size - 1:  # parabola through the minimum and its neighbours
         best = _parabola_min(g[i - 1:i + 2], total[i - 1:i + 2])
     rel = total - total[i]
-    r1, r2_ = core.rho
-    within = g[rel <= 1.92 * (1 + 2 * r1 + 2 * r2_)]  # chi2(1) 95 %, correlated bins count less
+    r1, r2 = core.rho
+    within = g[rel <= 1.92 * (1 + 2 * r1 + 2 * r2)]  # chi2(1) 95 %, correlated bins count less
     return ContactFit(best, tuple(float(v) for v in g), tuple(float(v) for v in rel),
                       (float(within.min()), float(within.max())), used, bool(i == g.size - 1),
                       cut, tuple(float(v) for v in fc), tuple(float(v) for v in cut_rel))

@@ -87,7 +87,7 @@ class ClockRegulariser:
         self._seg = np.empty(0, dtype=np.int64)  # ... and fit number
         self._seg_now = 0
         self.n_moved = 0  # stamps replaced
-        self.max_shift = 0.0  # largest |fitted - raw| [s]
+        self._last_out = -np.inf  # the last stamp given out [s]
         self.origin: float | None = None  # the clock's tick at the first sample [s] (after PRIME samples)
         self._head: list = []
         self._n_head = 0
@@ -193,12 +193,11 @@ class ClockRegulariser:
             k = j[steady] - (m - 1) - jr[0]
             a[steady] = fitted[k] - t[steady]
         rest = ~steady
-        win = np.lib.stride_tricks.sliding_window_view
-        W_j, W_s = win(jj, m), win(ss, m)  # (n, m); row i ends at new sample i
         if rest.any():  # the others: the least-squares line through their fit's samples
-            W_t = win(tt, m)[rest]
-            w = (W_s[rest] == seg[rest, None]).astype(float)
-            x = (W_j[rest] - j[rest, None]).astype(float)  # index relative to the sample itself
+            win = np.lib.stride_tricks.sliding_window_view  # (n, m); row i ends at new sample i
+            W_j, W_t = win(jj, m)[rest], win(tt, m)[rest]
+            w = (win(ss, m)[rest] == seg[rest, None]).astype(float)
+            x = (W_j - j[rest, None]).astype(float)  # index relative to the sample itself
             y = W_t - t[rest, None]  # stamp relative to its own
             s0 = w.sum(1)
             s1 = (w * x).sum(1)
@@ -210,18 +209,12 @@ class ClockRegulariser:
                 b_ = (s0 * sxy - s1 * sy) / den
                 a_r = (sy - b_ * s1) / s0  # the line at x = 0, relative to the raw stamp
             a[rest] = np.where(s0 >= MIN_FIT, a_r, np.nan)
-        s0 = np.full(n, float(m))  # (the rows with fewer samples are NaN above)
-        use = (s0 >= MIN_FIT) & np.isfinite(a) & (np.abs(a) <= 0.45 * self.dt) & emit
+        use = np.isfinite(a) & (np.abs(a) <= 0.45 * self.dt)  # NaN: fewer than MIN_FIT samples
         out = np.where(use, t + np.where(use, a, 0.0), t)
-        prev = -np.inf if t_prev is None else self._last_out
-        if not (out[0] > prev and (np.diff(out) > 0).all()):
+        if not (out[0] > self._last_out and (np.diff(out) > 0).all()):
             out = t.copy()  # would not keep the order: the raw stamps
             use[:] = False
         self.n_moved += int(use.sum())
-        if use.any():
-            self.max_shift = max(self.max_shift, float(np.abs(out - t).max()))
         self._last_out = float(out[-1])
         self._j, self._t, self._seg = jj[-keep:].copy(), tt[-keep:].copy(), ss[-keep:].copy()
         return out
-
-    _last_out = -np.inf

@@ -300,14 +300,13 @@ class ChannelStream:
             if self.tv.size:  # the valid samples so far (none has been resampled yet)
                 self.tv = self.clock.push(self.tv)
 
-    def clock_start(self) -> float | None:
-        """Where the common time base may start for this channel: the first tick of the
-        sensor's clock at or after its first sample (step 2b), None without a clock (or
-        before it knows the tick); the time base then starts on the clock, so that the
-        regularised samples fall on grid times."""
+    def start_t(self) -> float:
+        """Where the common time base may start for this channel: its first sample, or
+        with a clock (step 2b) that knows its tick, the first tick of the sensor's clock at
+        or after it, so that the regularised samples fall on grid times."""
         c = self.clock
         if c is None or c.origin is None or self.first_t != self._first_valid_raw:
-            return None
+            return self.first_t
         return c.origin if c.origin >= self.first_t else c.origin + self.dt
 
     def _check_angle(self, t, x) -> None:
@@ -603,7 +602,7 @@ class CommonTimeBase:
             started = [c for c in self.channels if c.first_t is not None]
         if not started:
             raise ValueError(f"{self.where}: no samples in any channel")
-        self.t0 = max(c.first_t if c.clock_start() is None else c.clock_start() for c in started)
+        self.t0 = max(c.start_t() for c in started)
 
     def _limit(self) -> float:
         half = antialias_kernel(self.options.fs)[0]
