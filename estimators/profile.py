@@ -124,19 +124,30 @@ classified (+ share with a lower bound) / errors of 2+ classes; ``"ml"``, deflec
 bike, no checks) ideal 99.8 % / 100 % / 0, contact patch 73.8 %, lift-off 82.9 %, all
 effects 60.8 % / 100 % / 29; with :func:`hold_options` (``absolute_travel`` and
 ``sensor_cutoff_hz`` as the world's sensors) ideal 98.0 % / 93 % (+7) / 0, every effect
-alone 95.4-98.3 %, all 96.8 % / 92 % (+8) / 0; with the vehicle and the contact length
+alone 95.4-98.3 %, all 97.0 % / 92 % (+8) / 0; with the vehicle and the contact length
 calibrated on tuning seed 9201 (``estimators.calibrate``, :func:`fit_contact_length`)
-ideal 99.6 %, every effect alone 97.6 % (lift-off) ... 99.9 %, all effects 96.8 % / 92 %
-(+8, 329 of 334 bounds held) / 0 (tests/scenarios/validation/test_realistic_targets.py).
-Issue 9's targets not reached: all effects >= 97 % (96.8 %) and the lift-off world
-alone >= 98 % (97.6 %).  What the remaining all-effects errors are, on tuning seeds
-9203-9204: B read as A at speed, half of them fork friction (the linear model has no
-stick phase), half the CAN bus; the rejected distance is mostly G and H (at top-out or
-full travel for more than a tenth of the buffer), whose lower bounds hold.  The steps
-there, same seeds, all effects: 94.7 % / 87.3 % (every check strict, no sensor filter)
--> 94.7 % / 91.4 % (``limit_share`` 0.1) -> 96.2 % (the sensors' 30 Hz filter in E and
-the contact length fitted for it, on the buffers above the noise floor) -> 96.8 %
-(the reader puts the CAN stamps back on the sensor's clock).
+ideal 99.6 %, every effect alone 97.6 % (lift-off) ... 99.9 %, all effects 97.3 % / 92 %
+(+8, 334 of 334 bounds held) / 0 (tests/scenarios/validation/test_realistic_targets.py).
+Issue 9's target not reached: the lift-off world alone >= 98 % (97.6 %).  What the
+remaining all-effects errors are, on tuning seeds 9203-9204: B read as A at speed (fork
+friction: the linear model has no stick phase; what is left of the bus's jitter) and
+low-speed buffers of the ramp read a class off either way; the rejected distance is
+mostly G and H (at top-out or full travel for more than a tenth of the buffer), whose
+lower bounds hold.  The steps there, same seeds, all effects: 94.7 % / 87.3 % (every
+check strict, no sensor filter) -> 94.7 % / 91.4 % (``limit_share`` 0.1) -> 96.2 % (the
+sensors' 30 Hz filter in E and the contact length fitted for it, on the buffers above
+the noise floor) -> 96.8 % (the reader puts the CAN stamps back on the sensor's clock)
+-> 97.4 % (``sensor_cut`` 1.1: the bins just above f_c kept).
+
+Tried for the lift-off world and left out: a gain correction G_d / (1 - P_u), P_u the
+share of time the linear model's Gaussian tyre force (k_T, c_T on the road minus the
+wheel) falls below the static wheel load, iterated with the estimate.  On tuning seeds
+9203-9204 it lifted the lift-off world from 98.2 % (calibrated contact length 0.125 m,
+which mimics the wheel in the air) to 98.8 % (with L = 0), but read the ideal world
+(tyres that pull) 98.0 % instead of 99.2 % and all effects 95.6 % instead of 97.0 %
+(both with L = 0.188 m; the fitted contact length already takes the lift-off's
+smoothing); the skewness of the travel signal did not tell lift-off from road either
+(±0.5 over 1 s on every class).
 
 "No data" in a band: no usable bin inside the band edges n_c/√2 ... n_c√2 (for the
 paper variant: no bin with f > 0 at all).  A buffer with fewer than ``min_bands``
@@ -214,7 +225,7 @@ _VARIANT_DEFAULTS = {
 _UNITS = {"buffer_s": "s", "fs": "Hz", "v_min": "m/s", "gap_factor": "-", "sigma_octaves": "octaves",
           "speed_step": "m/s", "speed_max": "m/s", "f_max_hz": "Hz", "h2_floor": "-",
           "contact_length": "m", "contact_cut": "-", "travel_front": "m", "travel_rear": "m",
-          "limit_margin": "m", "limit_share": "-", "sensor_cutoff_hz": "Hz", "free_fall_margin": "-", "kurtosis_max": "-", "speed_change_max": "-",
+          "limit_margin": "m", "limit_share": "-", "sensor_cutoff_hz": "Hz", "sensor_cut": "-", "free_fall_margin": "-", "kurtosis_max": "-", "speed_change_max": "-",
           "line_ratio": "-"}
 
 
@@ -306,14 +317,24 @@ class ProfileParams:
         (a potentiometer's RC input stages), modelled as a 2nd-order Butterworth
         magnitude |H_s|² = 1 / (1 + (f / f_c)^4) (:func:`sensor_filter_h2`) that
         multiplies E_k (corrected variants) or |H|² (``"paper"``) of those sensors;
-        their bins above f_c are left out (noise there outgrows the filtered response:
-        the ideal twin read rougher with them).  0 (default): the sensors pass the band
-        unfiltered, as the paper's and the linear simulator's.  Beyond the paper:
+        their bins above ``sensor_cut`` f_c are left out (noise there outgrows the
+        filtered response: the ideal twin read rougher with them).  0 (default): the
+        sensors pass the band unfiltered, as the paper's and the linear simulator's.  Beyond the paper:
         a causal filter at 30 Hz takes 10-25 % of the power of the 20-40 Hz bins, so a
         smooth road at speed, whose estimate those bins dominate, reads up to a class
         smoother (twin, all effects, tuning seeds 9203-9204: B read A in 22 of 158
         buffers; with the filter known 13).  :func:`fit_contact_length` fits it with
         the contact length (``roadclass calibrate``).
+    sensor_cut : float
+        With ``sensor_cutoff_hz`` f_c > 0, the deflection sensors' bins above
+        ``sensor_cut`` f_c are left out [-]; 1.1 (default) keeps the bins down to
+        |H_s|² = 0.41.  Tuned on the twin's tuning seeds (all effects / sensor errors
+        alone, 1 s buffers, calibrated bike, the contact length fixed at 0.188 m):
+        seeds 9205-9208 1.0 (the -3 dB point) 96.7 / 99.3 %, 1.1 97.0 / 99.3 %, 1.2
+        96.9 / 98.7 %; seeds 9203-9204 1.0 96.8 / 99.1 %, 1.1 97.0 / 99.4 %, 1.2
+        97.2 / 98.8 %, 1.34 95.6 / 96.7 % -- the bins just above f_c still carry the
+        road of a smooth road at speed, farther up the noise divided by the filter's
+        gain takes over.
     free_fall_margin : float
         ``"lift_off"`` from the IMU: body vertical acceleration below
         -(1 - margin) g about the buffer mean [-] (default 0.1).
@@ -386,6 +407,7 @@ class ProfileParams:
     limit_margin: float = 0.01
     limit_share: float = 0.0
     sensor_cutoff_hz: float = 0.0
+    sensor_cut: float = 1.1
     free_fall_margin: float = 0.1
     kurtosis_max: float = 6.0
     speed_change_max: float = 0.5
@@ -398,7 +420,7 @@ class ProfileParams:
         if self.variant not in VARIANTS:
             raise ValueError(f"variant: unknown {self.variant!r}; valid: {', '.join(VARIANTS)}")
         positive_fields(self, ("buffer_s", "fs", "v_min", "gap_factor", "sigma_octaves", "speed_step", "speed_max",
-                               "f_max_hz", "h2_floor", "contact_cut"), _UNITS)
+                               "f_max_hz", "h2_floor", "contact_cut", "sensor_cut"), _UNITS)
         positive_fields(self, ("contact_length", "sensor_cutoff_hz"), _UNITS, allow_zero=True)
         n = self.buffer_s * self.fs
         if abs(n - round(n)) > 1e-9 or round(n) < 8:
@@ -616,8 +638,8 @@ class _Core:
                                    for s in config.sensors])  # (S, nf)
         self._filtered = fc > 0 and bool(self._bound_sensor.any())
         if self._filtered and self.opts["expected"]:
-            # bins beyond the filter's -3 dB point are left out (as beyond contact_cut)
-            self.f_usable &= ~(self._bound_sensor[:, None] & (self.f[None, :] > fc))
+            # bins beyond sensor_cut f_c are left out (as beyond contact_cut)
+            self.f_usable &= ~(self._bound_sensor[:, None] & (self.f[None, :] > config.sensor_cut * fc))
 
     def h2(self, vbar: np.ndarray) -> np.ndarray:
         """|H(f_k, v̄)|² for each buffer: (B, n_sensors, nf); bilinear from the stack
@@ -1348,7 +1370,7 @@ def fit_contact_length(logs, params: ProfileParams | None = None, model: FullVeh
     n L, the sensor's at a temporal f = n v, so rides over a range of speeds tell them
     apart.  Without it the contact length absorbs the sensor's filter (twin, all
     effects, calibration seed 9201: 0.215 m fitted for the tyre's static 0.158 m; with
-    the 30 Hz filter given, 0.187 m).  The joint fit finds a single filter (sensor-error
+    the 30 Hz filter given, 0.175 m).  The joint fit finds a single filter (sensor-error
     world: 34.3 Hz for 30 Hz) but not beside friction and the contact patch (all
     effects: none, 0.24 m): give the sensors' spec where it is known.
 

@@ -132,8 +132,9 @@ class AnalyzeOptions:
         (default) -- the spring deflections when the log has any, else the IMU
         (``acc_body``, ``pitch_rate``); ``"all"`` -- every one the log has.  In the
         reality twin's all-effects world (held-out seeds, calibrated) the deflections
-        alone were right for 96.8 % of the classified buffers, deflections + IMU for
-        86.2 % (``"ml"``): the IMU adds what is not the road (engine, gravity, friction).
+        alone were right for 97.3 % of the classified buffers, deflections + IMU for
+        87.4 % (``"ml"``; 93.8 % ``"robust"``): the IMU adds what is not the road
+        (engine, gravity, friction).
     contact_length : float or None
         Tyre contact length for ``hold`` [m]; None (default): the vehicle's static
         contact length (``estimators.profile.tyre_contact_length``); ``roadclass

@@ -48,10 +48,10 @@ contact length is then fitted for that filter.
 Measured on the held-out seeds 9101-9102 (calibration ride: tuning seed 9201; ramp and
 constant tracks pooled; accuracy of the classified buffers / errors of 2+ classes;
 nominal -> hold -> calibrated; the full table is in the README): ``"ml"`` on the
-deflections -- ideal 99.8 -> 98.0 -> 99.6 %, all effects 60.8 % / 29 -> 96.8 % / 0 ->
-96.8 % / 0 (92 % of the distance classified, + 8 % bounded); ``"robust"`` on the IMU --
+deflections -- ideal 99.8 -> 98.0 -> 99.6 %, all effects 60.8 % / 29 -> 97.0 % / 0 ->
+97.3 % / 0 (92 % of the distance classified, + 8 % bounded); ``"robust"`` on the IMU --
 ideal 98.4 -> 94.4 -> 98.4 %, payload 77.7 -> 81.1 -> 97.7 %, all effects 59.8 % / 55 ->
-74.7 % / 3 -> 88.2 % / 3.  ``"oracle"`` scored within about 1 point of ``"calibrated"``
+74.7 % / 3 -> 88.9 % / 2.  ``"oracle"`` scored within about 1 point of ``"calibrated"``
 (measured before the sensor filter was modelled): the payload is found.
 
 Tracks

@@ -541,10 +541,14 @@ def test_sensor_cutoff_removes_the_filter_bias():
 
 
 def test_sensor_cutoff_leaves_out_bins_above_it_for_the_deflections_only():
+    """f_c = 25 Hz: the deflection sensor keeps its bins up to sensor_cut f_c (27.5 Hz
+    by default, exactly f_c with sensor_cut = 1), the IMU every bin to f_max."""
     core = _Core(ProfileParams(variant="ml", sensors=("defl_front", "acc_body"), sensor_cutoff_hz=25.0), MODEL)
-    assert core.f_usable[0].any() and not core.f_usable[0][core.f > 25.0].any()
+    assert core.f_usable[0][(core.f >= 1.0) & (core.f <= 27.5)].all() and not core.f_usable[0][core.f > 27.5].any()
     assert core.f_usable[1][(core.f > 25.0) & (core.f <= 40.0)].all()
     assert np.array_equal(core.sensor_h2[1], np.ones(core.f.size))
+    at_fc = _Core(ProfileParams(variant="ml", sensors=("defl_front",), sensor_cutoff_hz=25.0, sensor_cut=1.0), MODEL)
+    assert at_fc.f_usable[0][core.f == 25.0].all() and not at_fc.f_usable[0][core.f > 25.0].any()
 
 
 def test_fit_recovers_the_sensor_cutoff():

@@ -29,9 +29,9 @@ EFFECTS = realistic_runner.EFFECTS
 #: Targets measured short of the threshold on this run (item -> what was measured), the
 #: deflections with "ml" and the IMU with "robust"; an item is an effect's name,
 #: "ideal" or a key of the all-effects targets.
-SHORT_DEFLECTIONS: dict = {"lift_off": "97.6 %", "all_accuracy": "96.8 %"}
-SHORT_IMU: dict = {"contact_patch": "93.8 %", "lift_off": "93.8 %", "ideal": "98.4 %", "all_accuracy": "88.2 %",
-                   "all_errors_2plus": "3 errors of 2+ classes"}
+SHORT_DEFLECTIONS: dict = {"lift_off": "97.6 %"}
+SHORT_IMU: dict = {"contact_patch": "93.8 %", "lift_off": "93.8 %", "ideal": "98.4 %", "all_accuracy": "88.9 %",
+                   "all_errors_2plus": "2 errors of 2+ classes"}
 
 
 @pytest.fixture(scope="module")
