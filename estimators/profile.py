@@ -74,10 +74,21 @@ leakage, the log-periodogram bias, empty bands) fixed:
       Stopping early is deliberate: the fully converged fit (150 iterations) has
       more variance, as a free floor per buffer competes with the road for the few
       high-frequency bins (tuning seeds, 1 s: 98.3 % converged vs 98.8 % at 40);
+    * the floors are kept only where the data call for them: a likelihood-ratio test
+      of the fit with floors against the ``"ml"`` fit without (``noise_level``, 1 %:
+      2 ΔNLL / (1 + 2 ρ1 + 2 ρ2) > the χ² quantile with one degree of freedom per
+      sensor, ρ the periodogram's correlation of neighbouring bins); otherwise the
+      buffer keeps the ``"ml"`` estimate;
     * median-unbiased and classified as ``"ml"``.
     Without sensor noise N_s tends to 0 and the result is that of ``"ml"``; with it,
     bins above wheel hop, where the road's response is tiny, no longer read the
-    noise as road.
+    noise as road.  The test matters because a free floor per buffer competes with
+    the road for the few high-frequency bins even where there is no noise: the IMU
+    on the twin's tuning seeds 9203-9204 (1 s, calibrated bike) read the ideal world
+    98.0 % right with the floor always kept, 99.1 % at 1 %, 98.7 % at 5 %; the
+    contact-patch world 95.5 / 98.2 / 97.8 %, lift-off 96.7 / 97.9 / 97.8 %, all
+    effects 88.9 / 90.8 / 90.8 %, but fork friction 96.8 / 92.6 / 93.9 % (its
+    stick-slip is broadband power a floor takes up in every buffer).
 
 The corrected variants assume the ISO shape (w = 2) inside one buffer to weigh the
 leakage; that is the assumption the classifier makes anyway (Table 3).
@@ -171,6 +182,7 @@ from dataclasses import dataclass
 from typing import Mapping, Sequence
 
 import numpy as np
+from scipy.stats import chi2
 
 from roadclass.models import iso8608
 from roadclass.models.channels import model_output_of
@@ -225,7 +237,7 @@ _VARIANT_DEFAULTS = {
 _UNITS = {"buffer_s": "s", "fs": "Hz", "v_min": "m/s", "gap_factor": "-", "sigma_octaves": "octaves",
           "speed_step": "m/s", "speed_max": "m/s", "f_max_hz": "Hz", "h2_floor": "-",
           "contact_length": "m", "contact_cut": "-", "travel_front": "m", "travel_rear": "m",
-          "limit_margin": "m", "limit_share": "-", "sensor_cutoff_hz": "Hz", "sensor_cut": "-", "free_fall_margin": "-", "kurtosis_max": "-", "speed_change_max": "-",
+          "limit_margin": "m", "limit_share": "-", "sensor_cutoff_hz": "Hz", "sensor_cut": "-", "noise_level": "-", "free_fall_margin": "-", "kurtosis_max": "-", "speed_change_max": "-",
           "line_ratio": "-"}
 
 
@@ -262,6 +274,10 @@ class ProfileParams:
         (variants with band limits).
     noise_iterations : int
         Itakura-Saito updates of the ``"robust"`` noise floor fit.
+    noise_level : float
+        ``"robust"``: significance level of the likelihood-ratio test that keeps a
+        buffer's fitted noise floors (default 0.01); 0 keeps them always (the variant
+        before the test), values towards 1 keep them more often [-].
     contact_length : float
         Static tyre contact length L [m] (:func:`contact_length` gives it from the
         vehicle and its tyre radii; about 0.15 m for the paper's bike).  0 (default):
@@ -397,6 +413,7 @@ class ProfileParams:
     f_max_hz: float = 40.0
     h2_floor: float = 1e-3
     noise_iterations: int = 40
+    noise_level: float = 0.01
     contact_length: float = 0.0
     contact_cut: float = 0.44
     contact_filter: bool = True
@@ -422,6 +439,9 @@ class ProfileParams:
         positive_fields(self, ("buffer_s", "fs", "v_min", "gap_factor", "sigma_octaves", "speed_step", "speed_max",
                                "f_max_hz", "h2_floor", "contact_cut", "sensor_cut"), _UNITS)
         positive_fields(self, ("contact_length", "sensor_cutoff_hz"), _UNITS, allow_zero=True)
+        lvl = self.noise_level
+        if isinstance(lvl, bool) or not isinstance(lvl, (int, float)) or not 0.0 <= lvl < 1.0:
+            raise ValueError(f"ProfileParams.noise_level: a significance level in [0, 1) [-], got {lvl!r}")
         n = self.buffer_s * self.fs
         if abs(n - round(n)) > 1e-9 or round(n) < 8:
             raise ValueError(f"ProfileParams.buffer_s: buffer_s * fs must be a whole number >= 8 "
@@ -625,6 +645,12 @@ class _Core:
         self.gm_log = np.log10([iso8608.gd_n0(c) for c in iso8608.ROAD_CLASSES])
         self.to_n0 = iso8608.WAVINESS * np.log10(2.0 ** self.exp / iso8608.N0)  # log10 G(n_c) -> G(n0)
         self.rho = _bin_correlation(self.opts["window"])
+        # the noise floors' likelihood-ratio test ("robust", noise_level): the least
+        # NLL drop that keeps the floors of a buffer with k sensors, [k - 1]
+        r1, r2 = self.rho
+        lvl = config.noise_level
+        self.noise_nll_min = (np.array([chi2.ppf(1.0 - lvl, k) for k in range(1, len(outs) + 1)])
+                              * (1 + 2 * r1 + 2 * r2) / 2 if lvl > 0 else np.full(len(outs), -np.inf))
         # static spring deflection (sag) of the nominal bike: the spring carries the
         # sprung mass's share of the weight, W_s = m_s g b / p (front), m_s g (p - b) / p
         vp = model.params
@@ -952,7 +978,27 @@ class _Core:
             np.divide(1.0, r, out=r)
             N = N * ein("kr,kr,kr->r", Pc, r, r)[:rows].reshape(S, B) / np.maximum(
                 g * r.sum(0)[:rows].reshape(S, B), tiny)
+        # the likelihood-ratio test: a buffer keeps its floors only when they lower the
+        # Whittle NLL Σ (log m + P / m) by more than noise_nll_min; else the "ml" G_d
+        g_ml = np.where(ok, g0, 1.0)
+        drop = self._whittle_nll(Pc, Ec, msk, g_ml, np.zeros((S, B)), S, B) - self._whittle_nll(Pc, Ec, msk, g, N, S, B)
+        k = msk.any(0)[:rows].reshape(S, B).sum(0)  # sensors with bins in the buffer
+        keep = (k > 0) & (drop > self.noise_nll_min[np.maximum(k, 1) - 1])
+        g = np.where(keep, g, g_ml)
         return np.where(ok & (g > 0), g, np.nan)
+
+    @staticmethod
+    def _whittle_nll(Pc, Ec, msk, g, N, S: int, B: int) -> np.ndarray:
+        """Whittle negative log-likelihood Σ (log m + P / m), m = G E + N, of each of B
+        buffers over its selected bins, in the packed layout of :meth:`_noise_fit` (all
+        of its columns, so that a lone buffer is summed as in a batch)."""
+        rows = S * B
+        cols = Ec.shape[1]
+        gc, nc, mk = np.ones(cols), np.zeros(cols), np.zeros((msk.shape[0], cols), dtype=bool)
+        gc[:rows], nc[:rows], mk[:, :rows] = np.tile(g, S), N.reshape(rows), msk
+        m = np.where(mk, np.maximum(Ec * gc[None, :] + nc[None, :], 1e-300), 1.0)
+        v = np.where(mk, np.log(m) + Pc / m, 0.0)
+        return v.sum(0)[:rows].reshape(S, B).sum(0)
 
     def periodogram(self, resp: np.ndarray) -> np.ndarray:
         """One-sided PSD (B, S, nf) of buffers of the response, mean removed, windowed."""

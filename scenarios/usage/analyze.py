@@ -133,7 +133,7 @@ class AnalyzeOptions:
         (``acc_body``, ``pitch_rate``); ``"all"`` -- every one the log has.  In the
         reality twin's all-effects world (held-out seeds, calibrated) the deflections
         alone were right for 97.3 % of the classified buffers, deflections + IMU for
-        87.4 % (``"ml"``; 93.8 % ``"robust"``): the IMU adds what is not the road
+        87.4 % (``"ml"``; 96.5 % ``"robust"``): the IMU adds what is not the road
         (engine, gravity, friction).
     contact_length : float or None
         Tyre contact length for ``hold`` [m]; None (default): the vehicle's static

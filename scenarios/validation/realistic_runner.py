@@ -50,8 +50,8 @@ constant tracks pooled; accuracy of the classified buffers / errors of 2+ classe
 nominal -> hold -> calibrated; the full table is in the README): ``"ml"`` on the
 deflections -- ideal 99.8 -> 98.0 -> 99.6 %, all effects 60.8 % / 29 -> 97.0 % / 0 ->
 97.3 % / 0 (92 % of the distance classified, + 8 % bounded); ``"robust"`` on the IMU --
-ideal 98.4 -> 94.4 -> 98.4 %, payload 77.7 -> 81.1 -> 97.7 %, all effects 59.8 % / 55 ->
-74.7 % / 3 -> 88.9 % / 2.  ``"oracle"`` scored within about 1 point of ``"calibrated"``
+ideal 99.7 -> 97.2 -> 99.7 %, payload 83.8 -> 89.6 -> 99.2 %, all effects 61.9 % / 51 ->
+81.5 % / 0 -> 89.3 % / 0.  ``"oracle"`` scored within about 1 point of ``"calibrated"``
 (measured before the sensor filter was modelled): the payload is found.
 
 Tracks

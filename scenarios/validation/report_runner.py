@@ -75,8 +75,9 @@ VARIANT_ROLES: dict = {
                 "its expected periodogram (leakage and rear delay exact), periodogram bias removed",
     "ml": "ours: maximum-likelihood fit of G_d(n0) over all usable bins (same spectra as 'improved'), "
           "class of the nearest ISO geometric mean -- the best variant on clean signals",
-    "robust": "ours: 'ml' with a white sensor-noise floor fitted per buffer and sensor -- a little below "
-              "'ml' on clean signals, far above it with noisy deflection sensors (analyze's default)",
+    "robust": "ours: 'ml' with a white sensor-noise floor fitted per buffer and sensor, kept where a "
+              "likelihood-ratio test at 1 % calls for it -- close to 'ml' on clean signals, far above it "
+              "with noisy sensors (analyze's default for an IMU)",
 }
 
 #: Scenario files of the report.

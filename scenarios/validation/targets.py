@@ -17,7 +17,7 @@ ml, 0.5 s                              98.27 %                  96.5 %
 ml, 2 s                                99.98 %                  99.5 %
 improved, 1 s                          95.16 %                  93.0 %
 paper, 1 s                             91.69 %                  89.0 %
-robust, 1 s                            98.54 %                  97.0 %
+robust, 1 s                            99.49 %                  98.5 %
 ml, 1 s, shaping-filter roads          99.58 %                  99.0 %
 =====================================  =======================  =========
 """
@@ -60,7 +60,7 @@ PROFILE_ACCURACY: tuple = (
     ProfileTarget("ml", 2.0, 0.995, 1),
     ProfileTarget("improved", 1.0, 0.930, 2),
     ProfileTarget("paper", 1.0, 0.890, 2),
-    ProfileTarget("robust", 1.0, 0.970, 2),
+    ProfileTarget("robust", 1.0, 0.985, 2),
 )
 
 #: 'ml', 1 s buffers, on ``shaping_filter_a_to_h`` (roads the estimator was not developed on) [-].

@@ -206,7 +206,7 @@ def test_single_sensor_and_extra_outputs(log_c15):
 
 def test_robust_variant_withstands_sensor_noise():
     """White noise of 0.3 mm on both deflections (held-out measurement: ml 74.9 %,
-    robust 98.3 % on the A-H track): on a smooth class-B road at 40 m/s (deflection
+    robust 98.6 % on the A-H track): on a smooth class-B road at 40 m/s (deflection
     RMS ~ 4 mm) the noise floor fit keeps the class while the plain ML reads the
     noise as road (measured: ml 43 %, robust 98 %)."""
     sig = ride("B", 40.0, 100.0, seed=304)
@@ -220,6 +220,35 @@ def test_robust_variant_withstands_sensor_noise():
     assert acc["ml"] < 0.8, acc  # the failure the robust variant exists for
     clean = np.mean([r.road_class == "B" for r in classify_log(sig, variant="robust") if r.road_class])
     assert clean >= 0.95
+
+
+def test_robust_keeps_the_ml_estimate_where_the_floors_are_not_called_for():
+    """The noise floors' likelihood-ratio test (noise_level): without noise most
+    buffers keep the "ml" estimate exactly, with the floor always kept (level 0)
+    hardly any (a floor fitted to nothing); with 0.3 mm of noise nearly every buffer
+    keeps its floors (the test does not undo the fit where it is needed), and a
+    stricter level keeps the ml estimate at least as often as a looser one."""
+    sig = ride("B", 40.0, 60.0, seed=306)
+    gd = {k: np.array([r.gd_n0 for r in classify_log(sig, variant=v, **kw)])
+          for k, v, kw in (("ml", "ml", {}), ("test", "robust", {}), ("always", "robust", {"noise_level": 0.0}),
+                           ("loose", "robust", {"noise_level": 0.2}))}
+    fin = np.isfinite(gd["ml"])
+    same = {k: np.mean(gd[k][fin] == gd["ml"][fin]) for k in ("test", "always", "loose")}
+    assert same["test"] >= 0.8 and same["always"] <= 0.1, same
+    assert same["loose"] <= same["test"], same
+    rng = np.random.default_rng(307)
+    noisy = dict(sig)
+    for ch in ("defl_front", "defl_rear"):
+        noisy[ch] = sig[ch] + rng.normal(0.0, 3e-4, sig[ch].size)
+    a = np.array([r.gd_n0 for r in classify_log(noisy, variant="robust")])
+    b = np.array([r.gd_n0 for r in classify_log(noisy, variant="ml")])
+    assert np.mean(a[fin] < b[fin]) >= 0.75  # the floor takes the noise (measured: 85 % of 60 buffers)
+
+
+@pytest.mark.parametrize("bad", [-0.1, 1.0, True, "0.01"])
+def test_noise_level_must_be_a_level(bad):
+    with pytest.raises(ValueError, match="noise_level"):
+        ProfileParams(variant="robust", noise_level=bad)
 
 
 # --- tyre enveloping (contact_length) -------------------------------------------------

@@ -30,8 +30,7 @@ EFFECTS = realistic_runner.EFFECTS
 #: deflections with "ml" and the IMU with "robust"; an item is an effect's name,
 #: "ideal" or a key of the all-effects targets.
 SHORT_DEFLECTIONS: dict = {"lift_off": "97.6 %"}
-SHORT_IMU: dict = {"contact_patch": "93.8 %", "lift_off": "93.8 %", "ideal": "98.4 %", "all_accuracy": "88.9 %",
-                   "all_errors_2plus": "2 errors of 2+ classes"}
+SHORT_IMU: dict = {"friction": "92.4 %", "all_accuracy": "89.3 %"}
 
 
 @pytest.fixture(scope="module")
