@@ -228,7 +228,10 @@ def test_clock_faults_are_never_silent(tmp_path, faults, chunk_s):
     if info.time_jumps:
         assert problem(info, "time_jump") is not None
     for a, b in info.time_jumps:
-        assert not np.any((d["time"] > a + 1e-9) & (d["time"] < b - 1e-9))
+        # a few float64 steps of the stamps' size: after a jump to epoch time (1.7e9 s,
+        # spacing 2.4e-7 s) the time base's t0 + k / fs sits within them of the stamps
+        tol = 1e-9 + 4 * np.spacing(max(abs(a), abs(b)))
+        assert not np.any((d["time"] > a + tol) & (d["time"] < b - tol))
     # no more grid samples than the time the file covers outside its jumps
     span = float(np.sum(gaps[gaps <= 60.0]))
     assert d["time"].size <= span * FS + len(info.time_jumps) + 2  # one sample more per stretch
