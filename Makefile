@@ -9,10 +9,14 @@ OUT    ?= out
 
 venv: $(STAMP)
 
+# Byte code is written on first import (a sandbox may set PYTHONDONTWRITEBYTECODE, and
+# then every test worker would compile every module it imports, every run): only the
+# modules that run get compiled, instead of all of site-packages at install.
+export PYTHONDONTWRITEBYTECODE :=
+
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --no-compile --disable-pip-version-check -e '.[dev]'
-	$(PY) -m compileall -q -j 0 $(VENV)/lib >/dev/null  # the byte code on every core (pip compiles on one)
 	touch $(STAMP)
 
 # make test: the fast set on both cores (< 3 min on a fresh machine, install included);
