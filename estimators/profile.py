@@ -335,10 +335,10 @@ class ProfileParams:
         multiplies E_k (corrected variants) or |H|² (``"paper"``) of those sensors;
         their bins above ``sensor_cut`` f_c are left out (noise there outgrows the
         filtered response: the ideal twin read rougher with them).  0 (default): the
-        sensors pass the band unfiltered, as the paper's and the linear simulator's.  Beyond the paper:
-        a causal filter at 30 Hz takes 10-25 % of the power of the 20-40 Hz bins, so a
-        smooth road at speed, whose estimate those bins dominate, reads up to a class
-        smoother (twin, all effects, tuning seeds 9203-9204: B read A in 22 of 158
+        sensors pass the band unfiltered, as the paper's and the linear simulator's.
+        Beyond the paper: a causal filter at 30 Hz takes 10-25 % of the power of the
+        20-40 Hz bins, so a smooth road at speed, whose estimate those bins dominate,
+        reads up to a class smoother (twin, all effects, tuning seeds 9203-9204: B read A in 22 of 158
         buffers; with the filter known 13).  :func:`fit_contact_length` fits it with
         the contact length (``roadclass calibrate``).
     sensor_cut : float
