@@ -645,12 +645,13 @@ class _Core:
         self.gm_log = np.log10([iso8608.gd_n0(c) for c in iso8608.ROAD_CLASSES])
         self.to_n0 = iso8608.WAVINESS * np.log10(2.0 ** self.exp / iso8608.N0)  # log10 G(n_c) -> G(n0)
         self.rho = _bin_correlation(self.opts["window"])
+        # neighbouring bins are correlated: K bins carry the information of K / bin_count_factor
+        self.bin_count_factor = 1 + 2 * self.rho[0] + 2 * self.rho[1]
         # the noise floors' likelihood-ratio test ("robust", noise_level): the least
         # NLL drop that keeps the floors of a buffer with k sensors, [k - 1]
-        r1, r2 = self.rho
         lvl = config.noise_level
         self.noise_nll_min = (np.array([chi2.ppf(1.0 - lvl, k) for k in range(1, len(outs) + 1)])
-                              * (1 + 2 * r1 + 2 * r2) / 2 if lvl > 0 else np.full(len(outs), -np.inf))
+                              * self.bin_count_factor / 2 if lvl > 0 else np.full(len(outs), -np.inf))
         # static spring deflection (sag) of the nominal bike: the spring carries the
         # sprung mass's share of the weight, W_s = m_s g b / p (front), m_s g (p - b) / p
         vp = model.params
@@ -903,8 +904,7 @@ class _Core:
                     gd = self._noise_fit(gd, P, E, sel)
                 # median-unbiased: K_eff independent bins per sensor (the sensors see the
                 # same road, so they add little independent information)
-                r1, r2 = self.rho
-                gd = gd / self._gamma_median(cnt / (1 + 2 * r1 + 2 * r2) / sensor_ok.sum(1))
+                gd = gd / self._gamma_median(cnt / self.bin_count_factor / sensor_ok.sum(1))
                 pick = np.argmin(np.abs(np.log10(gd)[:, None] - self.gm_log[None, :]), axis=1)
             good = (nb >= cfg.min_bands) & (gd > 0)
         else:
@@ -981,21 +981,24 @@ class _Core:
         # the likelihood-ratio test: a buffer keeps its floors only when they lower the
         # Whittle NLL Σ (log m + P / m) by more than noise_nll_min; else the "ml" G_d
         g_ml = np.where(ok, g0, 1.0)
-        drop = self._whittle_nll(Pc, Ec, msk, g_ml, np.zeros((S, B)), S, B) - self._whittle_nll(Pc, Ec, msk, g, N, S, B)
-        k = msk.any(0)[:rows].reshape(S, B).sum(0)  # sensors with bins in the buffer
+        mk = np.zeros(Pc.shape, dtype=bool)
+        mk[:, :rows] = msk
+        drop = self._whittle_nll(Pc, Ec, mk, g_ml, np.zeros((S, B))) - self._whittle_nll(Pc, Ec, mk, g, N)
+        k = msk.any(0).reshape(S, B).sum(0)  # sensors with bins in the buffer
         keep = (k > 0) & (drop > self.noise_nll_min[np.maximum(k, 1) - 1])
         g = np.where(keep, g, g_ml)
         return np.where(ok & (g > 0), g, np.nan)
 
     @staticmethod
-    def _whittle_nll(Pc, Ec, msk, g, N, S: int, B: int) -> np.ndarray:
-        """Whittle negative log-likelihood Σ (log m + P / m), m = G E + N, of each of B
-        buffers over its selected bins, in the packed layout of :meth:`_noise_fit` (all
-        of its columns, so that a lone buffer is summed as in a batch)."""
+    def _whittle_nll(Pc, Ec, mk, g, N) -> np.ndarray:
+        """Whittle negative log-likelihood Σ (log m + P / m), m = G E + N, of each buffer
+        (G: (B,), N: (S, B)) over its selected bins ``mk``, in the packed layout of
+        :meth:`_noise_fit` (all of its columns, so that a lone buffer is summed as in a
+        batch)."""
+        S, B = N.shape
         rows = S * B
-        cols = Ec.shape[1]
-        gc, nc, mk = np.ones(cols), np.zeros(cols), np.zeros((msk.shape[0], cols), dtype=bool)
-        gc[:rows], nc[:rows], mk[:, :rows] = np.tile(g, S), N.reshape(rows), msk
+        gc, nc = np.ones(Pc.shape[1]), np.zeros(Pc.shape[1])
+        gc[:rows], nc[:rows] = np.tile(g, S), N.reshape(rows)
         m = np.where(mk, np.maximum(Ec * gc[None, :] + nc[None, :], 1e-300), 1.0)
         v = np.where(mk, np.log(m) + Pc / m, 0.0)
         return v.sum(0)[:rows].reshape(S, B).sum(0)
@@ -1539,8 +1542,7 @@ def fit_contact_length(logs, params: ProfileParams | None = None, model: FullVeh
     if 0 < i < g.size - 1:  # parabola through the minimum and its neighbours
         best = _parabola_min(g[i - 1:i + 2], total[i - 1:i + 2])
     rel = total - total[i]
-    r1, r2 = core.rho
-    within = g[rel <= 1.92 * (1 + 2 * r1 + 2 * r2)]  # chi2(1) 95 %, correlated bins count less
+    within = g[rel <= 1.92 * core.bin_count_factor]  # chi2(1) 95 %, correlated bins count less
     return ContactFit(best, tuple(float(v) for v in g), tuple(float(v) for v in rel),
                       (float(within.min()), float(within.max())), used, bool(i == g.size - 1),
                       cut, tuple(float(v) for v in fc), tuple(float(v) for v in cut_rel))
