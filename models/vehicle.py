@@ -460,6 +460,57 @@ class FullVehicleModel:
         delay = np.exp(-2j * np.pi * f * self.params.p / v)
         return G[:, 0, :] + G[:, 1, :] * delay[None, :]
 
+    def tyre_gain_response(self, f_hz, speed, gain_front, gain_rear) -> np.ndarray:
+        """Road-to-output frequency response, rear input delayed by p / v, of the model
+        whose front and rear tyre stiffness k_T is scaled by a gain each (c_T kept) --
+        the equivalent linear tyre spring of a statistical linearisation (used by the
+        profile estimator's ``unilateral_tyre``).  Gains of 1 give
+        :meth:`frequency_response`; equal gains g give the model with k_T scaled by g.
+
+        Solves (K - w² M + j w C) q = (K_u + j w C_u) (1, e^{-j w p / v}) at each
+        frequency, for B cases at once.
+
+        Parameters
+        ----------
+        f_hz : array_like
+            Frequencies [Hz] >= 0: (F,) for every case, or (B, F).
+        speed, gain_front, gain_rear : array_like
+            Speed v [m/s] > 0 and tyre gains [-] > 0 of each case, (B,).
+
+        Returns
+        -------
+        numpy.ndarray
+            Complex (B, 6, F), rows in ``OUTPUTS`` order.
+        """
+        v = np.atleast_1d(np.asarray(speed, dtype=float))
+        gf = np.atleast_1d(np.asarray(gain_front, dtype=float))
+        gr = np.atleast_1d(np.asarray(gain_rear, dtype=float))
+        if v.ndim != 1 or gf.shape != v.shape or gr.shape != v.shape:
+            raise ValueError("speed, gain_front, gain_rear: 1-D arrays of one length (one value per case)")
+        if not (np.all(v > 0) and np.all(gf > 0) and np.all(gr > 0)):
+            raise ValueError("speed [m/s] and the tyre gains [-] must be > 0")
+        f = np.asarray(f_hz, dtype=float)
+        f = np.broadcast_to(f, (v.size, f.shape[-1])) if f.ndim == 1 else f
+        if f.shape[0] != v.size or np.any(~np.isfinite(f)) or np.any(f < 0):
+            raise ValueError("f_hz: finite frequencies >= 0 [Hz], (F,) or (B, F)")
+        p = self.params
+        w = 2 * np.pi * f  # (B, F)
+        Z = (self.stiffness_matrix() - w[..., None, None] ** 2 * self.mass_matrix()
+             + 1j * w[..., None, None] * self.damping_matrix())  # (B, F, 4, 4)
+        zt = p.k_T + 1j * w * p.c_T  # one tyre's dynamic stiffness
+        tf, tr = (gf - 1.0)[:, None] * p.k_T + zt, (gr - 1.0)[:, None] * p.k_T + zt
+        Z[..., 2, 2] += tf - zt  # the model's own tyre is in K and C already
+        Z[..., 3, 3] += tr - zt
+        delay = np.exp(-1j * w * p.p / v[:, None])
+        rhs = np.zeros(f.shape + (4, 1), dtype=complex)
+        rhs[..., 2, 0] = tf
+        rhs[..., 3, 0] = tr * delay
+        q = np.linalg.solve(Z, rhs)[..., 0]  # (B, F, 4)
+        a, b = p.p - p.b, p.b
+        out = np.stack([q[..., 0] + a * q[..., 1] - q[..., 2], q[..., 0] - b * q[..., 1] - q[..., 3],
+                        -w ** 2 * q[..., 0], 1j * w * q[..., 1], q[..., 2], q[..., 3]], axis=1)
+        return out
+
     def transfer_stack(self, f_hz, speeds, outputs=("s_ft", "s_rr")) -> "TransferStack":
         """Precomputed |H(f, v)|² over a speed grid (Sec. 5.4); see :class:`TransferStack`."""
         return TransferStack.from_model(self, f_hz, speeds, outputs)

@@ -239,3 +239,54 @@ def test_unit_mistakes_are_refused_and_named(field, exponent):
     value = TABLE2[field] * 10.0 ** exponent
     with pytest.raises(ValueError, match=rf"VehicleParams(\.{field}|: |\.b: )"):
         VehicleParams(**{field: value})
+
+
+def _per_axle_state_space(m: FullVehicleModel, gain_front: float, gain_rear: float):
+    """The model's state space (module docstring) rebuilt with the tyre stiffness k_T
+    scaled per axle (c_T kept), as python-control sees it."""
+    import control
+    p = m.params
+    M, Cm, K = m.mass_matrix(), m.damping_matrix(), m.stiffness_matrix().copy()
+    ku, cu = m.input_matrices()
+    ku = ku.copy()
+    K[2, 2] += (gain_front - 1.0) * p.k_T
+    K[3, 3] += (gain_rear - 1.0) * p.k_T
+    ku[2, 0], ku[3, 1] = gain_front * p.k_T, gain_rear * p.k_T
+    Mi = np.diag(1.0 / np.diag(M))
+    G = Mi @ cu
+    A = np.block([[np.zeros((4, 4)), np.eye(4)], [-Mi @ K, -Mi @ Cm]])
+    B = np.vstack([G, Mi @ (ku - Cm @ G)])
+    C, D = np.zeros((6, 8)), np.zeros((6, 2))
+    a, b = p.p - p.b, p.b
+    C[0, [0, 1, 2]], C[1, [0, 1, 3]] = [1.0, a, -1.0], [1.0, -b, -1.0]
+    C[2, :4], C[2, 4:] = -(Mi @ K)[0], -(Mi @ Cm)[0]
+    D[2] = -(Mi @ Cm)[0] @ G + (Mi @ ku)[0]
+    C[3, 5], C[4, 2], C[5, 3] = 1.0, 1.0, 1.0
+    return control.ss(A, B, C, D)
+
+
+def test_tyre_gain_response_against_python_control():
+    """Per-axle tyre gains: the direct solve of the second-order system equals the
+    state space with k_T scaled per axle (python-control), rear delayed by p / v; gains
+    of 1 give frequency_response."""
+    import control
+    m = FullVehicleModel()
+    f = np.array([0.0, 0.7, 2.0, 9.0, 14.0, 31.0])
+    v = np.array([4.0, 12.0, 30.0])
+    gf, gr = np.array([1.0, 0.55, 0.2]), np.array([1.0, 0.8, 0.35])
+    H = m.tyre_gain_response(f, v, gf, gr)
+    assert H.shape == (3, 6, f.size)
+    def close(a, ref):  # relative to each output's largest value
+        assert np.all(np.abs(a - ref) <= 1e-10 * np.abs(ref).max(axis=1, keepdims=True))
+
+    close(H[0], m.frequency_response(f, 4.0))
+    for i in (1, 2):
+        G = np.asarray(control.frequency_response(_per_axle_state_space(m, gf[i], gr[i]), 2 * np.pi * f).frdata)
+        close(H[i], G[:, 0, :] + G[:, 1, :] * np.exp(-2j * np.pi * f * m.params.p / v[i])[None, :])
+
+
+@pytest.mark.parametrize("bad", [dict(speed=[0.0]), dict(gain_front=[0.0]), dict(gain_rear=[1.0, 1.0])])
+def test_tyre_gain_response_refuses_bad_input(bad):
+    kw = {**dict(speed=[10.0], gain_front=[1.0], gain_rear=[1.0]), **bad}
+    with pytest.raises(ValueError):
+        FullVehicleModel().tyre_gain_response(np.array([1.0, 2.0]), **kw)
