@@ -106,6 +106,8 @@ results above are unchanged; issue 9 part 3, measured on the twin's tuning seeds
 * ``validity``: buffers outside the model's validity are not classified (see Validity).
 * ``line_mask``: narrow spectral lines (the engine's firing frequency in an IMU) are left
   out of every corrected variant.
+* ``unilateral_tyre``: a tyre that cannot pull, by its equivalent linear spring (see
+  Unilateral tyre).
 
 Validity (``ProfileParams.validity``, each check by name; reasons in ``VALIDITY_REASONS``):
 
@@ -139,7 +141,11 @@ alone 95.4-98.3 %, all 97.0 % / 92 % (+8) / 0; with the vehicle and the contact 
 calibrated on tuning seed 9201 (``estimators.calibrate``, :func:`fit_contact_length`)
 ideal 99.6 %, every effect alone 97.6 % (lift-off) ... 99.9 %, all effects 97.3 % / 92 %
 (+8, 334 of 334 bounds held) / 0 (tests/scenarios/validation/test_realistic_targets.py).
-Issue 9's target not reached: the lift-off world alone >= 98 % (97.6 %).  What the
+Issue 9's target not reached: the lift-off world alone >= 98 % (97.6 %); with the tyre
+model fitted as well (``fit_contact_length(tyre=True)``, ``roadclass calibrate
+--fit-tyre``; see Unilateral tyre) it is 99.2 %, but all effects fall to 96.4 % (the fit
+picks the unilateral tyre there too, with a contact length of 0.146 m for 0.175 m, and
+the low classes of the ramp read smoother), so the linear tyre stays the default.  What the
 remaining all-effects errors are, on tuning seeds 9203-9204: B read as A at speed (fork
 friction: the linear model has no stick phase; what is left of the bus's jitter) and
 low-speed buffers of the ramp read a class off either way; the rejected distance is
@@ -158,7 +164,48 @@ which mimics the wheel in the air) to 98.8 % (with L = 0), but read the ideal wo
 (tyres that pull) 98.0 % instead of 99.2 % and all effects 95.6 % instead of 97.0 %
 (both with L = 0.188 m; the fitted contact length already takes the lift-off's
 smoothing); the skewness of the travel signal did not tell lift-off from road either
-(±0.5 over 1 s on every class).
+(±0.5 over 1 s on every class).  The unilateral tyre below puts the same idea into
+the transfer function instead of a gain on the whole estimate.
+
+Unilateral tyre (``ProfileParams.unilateral_tyre``, beyond the paper).  The paper's
+tyre (Eq. 19) is a linear spring that also pulls the wheel down; a real tyre only
+pushes, and on rough roads the wheel leaves the road (in the twin's lift-off world an
+F road at 7.4 m/s keeps the front wheel off it 58 % of the time).  In flight the road
+does not drive the wheel, so the bins at and above wheel hop carry less response than
+the linear model expects and the road reads smoother, up to a class.  The option
+replaces the tyre spring by its equivalent linear spring of statistical linearisation
+(Gaussian closure, Roberts & Spanos, "Random Vibration and Statistical
+Linearization", 1990): for a zero-mean Gaussian tyre deflection δ with standard
+deviation σ_δ, the expected slope of the force max(0, W + k_T δ) is k_T Φ(δ_s / σ_δ),
+δ_s = W / k_T the static deflection.  Each axle's tyre stiffness becomes N k_T with
+N = Φ(δ_s / σ_δ) (c_T kept), σ_δ from the model with the tyres at N for the buffer's
+own road level (:meth:`_Core.tyre_gains`), and each pass multiplies E_k by
+|H_N|² / |H|² (``FullVehicleModel.tyre_gain_response``); the estimate and the gains
+are iterated ``tyre_iterations`` times from N = 1.  Where a smooth road keeps the tyre
+loaded, N rounds to 1 and the estimate is that of the linear tyre.
+
+Choices, measured on the twin's tuning seeds 9203-9208 (1 s, ``"ml"``, deflections,
+bike and contact length calibrated on seed 9201): with c_T scaled as well as k_T the
+lift-off world read 98.8 % right (fitted contact length 0 m) and all effects 96.8 %
+(0.144 m); k_T alone 99.1 % (0.034 m) and 97.1 % (0.146 m), against 98.2 % and 97.2 %
+with the linear tyre.  A prototype of the same equations (contact length fixed at 0)
+gave: the mean-corrected gain (μ with E[F] = W, whose contact share matches the twin's
+better) over-corrects, lift-off world 91.3 %; 1 / 2 / 5 gain updates 98.4 / 98.8 /
+98.8 % (c_T scaled).  The gain is not the share of time in contact (front, F at 7.4
+m/s: N 0.72, the twin's wheel on the road 42 % of the time); it is the slope that
+reproduces the response spectrum.  The feedback of the estimate on its gains widens
+the scatter a little (all effects, E at 6-20 m/s, c_T scaled: standard deviation of
+log2 G_d 0.41 -> 0.48).  Not a default: in the linear world the tyre does pull, and
+there the option reads rough roads rougher (ideal twin, contact length 0: 91.3 %
+instead of 99.5 %).  ``fit_contact_length(tyre=True)`` (``roadclass calibrate
+--fit-tyre``) decides from a ride by the likelihood (calibration seed 9201, ΔNLL
+unilateral - linear: ideal +297, contact patch +189, lift-off -226, all effects -71):
+right in each world alone, but with every effect together the unilateral tyre is the
+more likely one and the less accurate (held-out figures under "Measured" above); the
+lift-off world combined with any one other effect on tuning seeds 9203-9204 read better
+with it (end stops 97.3 % against 95.4 %, contact patch 97.8 / 96.7 %, friction 98.3 /
+97.5 %, progressive springs 99.1 / 98.1 %, damper asymmetry 97.8 / 97.5 %, payload 99.2
+/ 99.0 %), so what undoes it is the whole combination, not one effect.
 
 "No data" in a band: no usable bin inside the band edges n_c/√2 ... n_c√2 (for the
 paper variant: no bin with f > 0 at all).  A buffer with fewer than ``min_bands``
@@ -182,6 +229,7 @@ from dataclasses import dataclass
 from typing import Mapping, Sequence
 
 import numpy as np
+from scipy.special import ndtr
 from scipy.stats import chi2
 
 from roadclass.models import iso8608
@@ -238,7 +286,7 @@ _UNITS = {"buffer_s": "s", "fs": "Hz", "v_min": "m/s", "gap_factor": "-", "sigma
           "speed_step": "m/s", "speed_max": "m/s", "f_max_hz": "Hz", "h2_floor": "-",
           "contact_length": "m", "contact_cut": "-", "travel_front": "m", "travel_rear": "m",
           "limit_margin": "m", "limit_share": "-", "sensor_cutoff_hz": "Hz", "sensor_cut": "-", "noise_level": "-", "free_fall_margin": "-", "kurtosis_max": "-", "speed_change_max": "-",
-          "line_ratio": "-"}
+          "line_ratio": "-", "unilateral_tyre": "-", "tyre_iterations": "-"}
 
 
 @dataclass(frozen=True)
@@ -387,6 +435,18 @@ class ProfileParams:
         P_k / E_k exceeds ``line_ratio`` times the median of its neighbours k±3 ... k±5
         is a line; it and the bins next to it (the Hann main lobe) are left out.
         Default off.
+    unilateral_tyre : bool
+        The tyres cannot pull: each axle's k_T is replaced by its equivalent linear
+        stiffness N k_T, N = Φ(δ_s / σ_δ) for the buffer's road level, iterated with
+        the estimate (corrected variants; the paper's ignores it; see Unilateral tyre
+        in the module docstring).  Default False (the paper's tyre);
+        ``fit_contact_length(tyre=True)`` (``roadclass calibrate --fit-tyre``) decides
+        it from a ride.  Costly: the passes solve the 4-DOF model at every bin and
+        grid point; ``"ml"`` on a 600 s E road at 10 m/s took 1.75 s with it against
+        0.024 s without (343x against 25000x real time, this machine).
+    tyre_iterations : int
+        Updates of the tyre gains for ``unilateral_tyre`` [-] (default 5; see
+        Unilateral tyre).
     line_ratio : float
         Threshold of ``line_mask`` [-].  For an ISO road P_k / E_k is exponential and
         the neighbours' median about ln 2 of its mean, so a bin of the road alone
@@ -432,6 +492,8 @@ class ProfileParams:
     bounds: bool = True
     line_mask: bool = False
     line_ratio: float = 40.0
+    unilateral_tyre: bool = False
+    tyre_iterations: int = 5
 
     def __post_init__(self):
         if self.variant not in VARIANTS:
@@ -468,6 +530,11 @@ class ProfileParams:
             raise ValueError(f"ProfileParams.limit_share: must be in [0, 1), got {self.limit_share!r}")
         if not (isinstance(self.clip_run, int) and self.clip_run >= 2):
             raise ValueError(f"ProfileParams.clip_run: must be an int >= 2, got {self.clip_run!r}")
+        if not isinstance(self.unilateral_tyre, bool):
+            raise ValueError(f"ProfileParams.unilateral_tyre: must be True or False, got {self.unilateral_tyre!r}")
+        if isinstance(self.tyre_iterations, bool) or not (isinstance(self.tyre_iterations, int)
+                                                          and 1 <= self.tyre_iterations <= 50):
+            raise ValueError(f"ProfileParams.tyre_iterations: must be an int in 1..50, got {self.tyre_iterations!r}")
         if self.speed_max <= self.v_min:
             raise ValueError("ProfileParams.speed_max: must exceed v_min")
 
@@ -605,6 +672,11 @@ class _ExpectedPeriodogram:
 
 _EXPECTED_CACHE: dict = {}
 
+#: ``ProfileParams.unilateral_tyre``: points of the log grid of n over the ISO band on
+#: which σ_δ is integrated, and the least equivalent tyre gain.
+TYRE_GRID: int = 161
+TYRE_GAIN_MIN: float = 0.05
+
 
 class _Core:
     """Vectorised per-buffer computation shared by streaming and batch use."""
@@ -667,6 +739,19 @@ class _Core:
         if self._filtered and self.opts["expected"]:
             # bins beyond sensor_cut f_c are left out (as beyond contact_cut)
             self.f_usable &= ~(self._bound_sensor[:, None] & (self.f[None, :] > config.sensor_cut * fc))
+        if config.unilateral_tyre and self.opts["expected"]:
+            # the equivalent linear tyre (unilateral_tyre): the model, the rows of the
+            # sensors' outputs, the static tyre deflections W / k_T and the ISO band on a
+            # log grid of n with the weights of a trapezoid in ln n times n (n / n0)^-2
+            self.model = model
+            self._rows = [OUTPUTS.index(o) for o in outs]
+            self.tyre_static = np.array([(vp.m_s * vp.b / vp.p + vp.m_ft) * G_N / vp.k_T,
+                                         (vp.m_s * (vp.p - vp.b) / vp.p + vp.m_rr) * G_N / vp.k_T])
+            ln = np.linspace(np.log(iso8608.BAND_MIN), np.log(iso8608.BAND_MAX), TYRE_GRID)
+            tw = np.full(ln.size, ln[1] - ln[0])
+            tw[[0, -1]] /= 2
+            self.tyre_n = np.exp(ln)
+            self.tyre_w = tw * self.tyre_n * (self.tyre_n / iso8608.N0) ** -iso8608.WAVINESS
 
     def h2(self, vbar: np.ndarray) -> np.ndarray:
         """|H(f_k, v̄)|² for each buffer: (B, n_sensors, nf); bilinear from the stack
@@ -853,11 +938,31 @@ class _Core:
             usable &= (nl <= cfg.contact_cut)[:, None, :]
         else:
             env = None
+        if not (cfg.unilateral_tyre and self.opts["expected"]):
+            return self._estimate_pass(P, H2, n, usable, env, vbar, sensor_ok, None)
+        # the unilateral tyre: each pass's estimate sets the tyres' equivalent gains of
+        # the next (module docstring, "Unilateral tyre")
+        gains = np.ones((vbar.size, 2))
+        ratio = None
+        for _ in range(cfg.tyre_iterations):
+            out = self._estimate_pass(P, H2, n, usable, env, vbar, sensor_ok, ratio)
+            gains = self.tyre_gains(vbar, out[2], gains)
+            ratio = self.tyre_ratio(vbar, gains, H2)
+        return self._estimate_pass(P, H2, n, usable, env, vbar, sensor_ok, ratio)
+
+    def _estimate_pass(self, P, H2, n, usable, env, vbar, sensor_ok, ratio):
+        """One estimate of :meth:`_estimate` (band values, band count, G_d(n0), class),
+        the expected periodogram multiplied by ``ratio`` (B, S, nf) when given (the
+        unilateral tyre's |H_N|² / |H|²)."""
+        cfg, opts = self.cfg, self.opts
+        usable = usable.copy()
         with np.errstate(divide="ignore", invalid="ignore"):
             log2n = np.log2(n)
             if opts["expected"]:
                 usable &= H2 >= cfg.h2_floor * H2.max(axis=2, keepdims=True)
                 E = self.expected(vbar)
+                if ratio is not None:
+                    E = E * ratio
                 if env is not None:
                     E = E * env
                 if self._filtered:
@@ -879,8 +984,7 @@ class _Core:
         valid = np.isfinite(bidx) & (bidx >= 0) & (bidx <= 9)
         bidx = np.where(valid, bidx, 0).astype(np.intp)
         w = np.where(valid, np.exp(-0.5 * ((log2n - self.exp[bidx]) / cfg.sigma_octaves) ** 2), 0.0)
-        S = resp.shape[1]
-        B = vbar.size
+        B, S = P.shape[:2]
         # all sensors at once: rows are (buffer, sensor) pairs
         ws = np.where(usable, w[:, None, :], 0.0).reshape(B * S, -1)
         vals = np.where(usable, value, 0.0).reshape(B * S, -1)
@@ -919,6 +1023,44 @@ class _Core:
             good = nb >= cfg.min_bands
         cls = np.where(good, pick, -1).astype(np.int8)
         return band, nb, gd, cls
+
+    def tyre_gains(self, vbar: np.ndarray, gd: np.ndarray, gains: np.ndarray,
+                   contact_length: float | None = None) -> np.ndarray:
+        """Equivalent gains (B, 2) of the front and rear tyre (``unilateral_tyre``):
+        N = Φ(δ_s / σ_δ), the probability that the linear tyre deflection stays above
+        -δ_s, δ_s = W / k_T the static one; σ_δ² = G_d ∫ |δ(v n)|² (n / n0)^-2 dn over
+        the ISO band (the contact filter applied as in E_k), δ the tyre deflection of
+        the model with the tyres at ``gains`` (B, 2), G_d = ``gd``.  Clipped to
+        ``TYRE_GAIN_MIN`` ... 1; 1 where ``gd`` is not a positive number.
+        ``contact_length``: L of the contact filter [m] (default the configuration's)."""
+        ok = np.isfinite(gd) & (gd > 0)
+        out = np.ones((vbar.size, 2))
+        if not ok.any():
+            return out
+        v = vbar[ok]
+        H = self.model.tyre_gain_response(v[:, None] * self.tyre_n[None, :], v, gains[ok, 0], gains[ok, 1])
+        w = self.tyre_w[None, :]
+        L = self.cfg.contact_length if contact_length is None else contact_length
+        if L > 0 and self.cfg.contact_filter:
+            w = w * np.sinc(self.tyre_n * L)[None, :] ** 2
+        d_front = 1.0 - H[:, 4]  # the front road minus the wheel
+        d_rear = np.exp(-2j * np.pi * self.tyre_n * self.wheelbase)[None, :] - H[:, 5]
+        var = np.stack([(np.abs(d_front) ** 2 * w).sum(1), (np.abs(d_rear) ** 2 * w).sum(1)], axis=1) * gd[ok, None]
+        out[ok] = np.clip(ndtr(self.tyre_static[None, :] / np.sqrt(var)), TYRE_GAIN_MIN, 1.0)
+        return out
+
+    def tyre_ratio(self, vbar: np.ndarray, gains: np.ndarray, H2: np.ndarray) -> np.ndarray:
+        """|H_N(f_k, v̄)|² / |H(f_k, v̄)|² (B, S, nf) of each sensor: the model with its
+        tyres at ``gains`` (B, 2) over the model's own (``H2`` from :meth:`h2`); 1 for
+        a buffer with both gains 1 and where |H|² is 0."""
+        ratio = np.ones(H2.shape)
+        part = (gains < 1.0).any(1)
+        if part.any():
+            H = self.model.tyre_gain_response(self.f, vbar[part], gains[part, 0], gains[part, 1])[:, self._rows]
+            h = H2[part]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                ratio[part] = np.where(h > 0, (H.real ** 2 + H.imag ** 2) / h, 1.0)
+        return ratio
 
     def _noise_fit(self, g0: np.ndarray, P: np.ndarray, E: np.ndarray, sel: np.ndarray) -> np.ndarray:
         """Joint maximum-likelihood G_d(n0) and white noise floors N_s (``"robust"``):
@@ -1010,11 +1152,16 @@ class _Core:
         return (X.real**2 + X.imag**2) * self.scale
 
     def contact_nll(self, vbar: np.ndarray, resp: np.ndarray, lengths: np.ndarray, reference: float,
-                    cutoffs: np.ndarray = np.zeros(1)) -> np.ndarray:
+                    cutoffs: np.ndarray = np.zeros(1), unilateral: bool = False) -> np.ndarray:
         """Whittle negative log-likelihood summed over B buffers (every sensor taking
         part) for each contact length of ``lengths`` [m] and each deflection sensor
         cutoff of ``cutoffs`` [Hz] (0: none), shape (lengths, cutoffs), on the bins with
-        n ``reference`` <= ``contact_cut`` (:func:`fit_contact_length`)."""
+        n ``reference`` <= ``contact_cut`` (:func:`fit_contact_length`).  ``unilateral``:
+        with the equivalent tyre of ``unilateral_tyre`` (set in this core's
+        configuration), its gains iterated with each buffer's road level as the
+        estimator does."""
+        if unilateral and not self.cfg.unilateral_tyre:
+            raise ValueError("contact_nll: unilateral needs a core configured with unilateral_tyre=True")
         cfg = self.cfg
         P = self.periodogram(resp)
         H2 = self.h2(vbar)
@@ -1035,6 +1182,14 @@ class _Core:
                 Ek = Ec * (np.sinc(n * L) ** 2)[:, None, :]
                 Ez = np.where(sel, Ek, 1.0)
                 G = np.where(sel, P / Ez, 0.0).sum((1, 2)) / np.maximum(K, 1)
+                if unilateral:
+                    gains = np.ones((vbar.size, 2))
+                    k_eff = K / self.bin_count_factor / P.shape[1]
+                    for _ in range(cfg.tyre_iterations):
+                        gd = np.where(K > 0, G / self._gamma_median(k_eff), np.nan)  # as the estimator's
+                        gains = self.tyre_gains(vbar, gd, gains, contact_length=float(L))
+                        Ez = np.where(sel, Ek * self.tyre_ratio(vbar, gains, H2), 1.0)
+                        G = np.where(sel, P / Ez, 0.0).sum((1, 2)) / np.maximum(K, 1)
                 with np.errstate(divide="ignore"):
                     nll = np.log(Ez).sum((1, 2)) + K * np.log(np.where(G > 0, G, 1.0)) + K
                 out[j, c] = float(nll[(K > 0) & (G > 0)].sum())
@@ -1352,6 +1507,12 @@ class ContactFit:
     cutoff_nll : tuple of float
         Negative log-likelihood of each candidate cutoff at its best contact length,
         relative to the best [-].
+    unilateral_tyre : bool
+        The unilateral tyre fits better than the linear model's (for
+        ``ProfileParams.unilateral_tyre``); the contact length is then fitted with it.
+    tyre_nll : float
+        Least negative log-likelihood with the unilateral tyre minus that with the
+        linear one [-] (< 0: the unilateral fits better; 0 when not fitted).
     """
 
     contact_length: float
@@ -1363,6 +1524,8 @@ class ContactFit:
     sensor_cutoff_hz: float = 0.0
     cutoff_grid: tuple = (0.0,)
     cutoff_nll: tuple = (0.0,)
+    unilateral_tyre: bool = False
+    tyre_nll: float = 0.0
 
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)
@@ -1398,7 +1561,7 @@ def _parabola_min(x: np.ndarray, y: np.ndarray) -> float:
 
 
 def fit_contact_length(logs, params: ProfileParams | None = None, model: FullVehicleModel | None = None,
-                       grid=CONTACT_GRID, reference: float = 0.2, cutoffs=CUTOFF_GRID) -> ContactFit:
+                       grid=CONTACT_GRID, reference: float = 0.2, cutoffs=CUTOFF_GRID, tyre: bool = False) -> ContactFit:
     """Fit the tyre's effective contact length L from rides (beyond the paper; issue 9
     part 3, "adapting to the real vehicle"): the L whose contact filter |sinc(n L)|²
     makes the spectra of every buffer most likely under the estimator's model.
@@ -1449,6 +1612,13 @@ def fit_contact_length(logs, params: ProfileParams | None = None, model: FullVeh
     cutoffs : sequence of float
         Candidate cutoffs of the deflection sensors' low-pass [Hz], 0 for none
         (default ``CUTOFF_GRID``; ``(0,)``: the contact length alone).
+    tyre : bool
+        Also decide ``ProfileParams.unilateral_tyre`` (default False: the linear tyre):
+        the contact length's likelihood profile is computed again with the unilateral
+        tyre, and the tyre whose best point is the more likely one is kept, with its
+        contact length (``ContactFit.unilateral_tyre``, ``tyre_nll``).  Opt-in: the
+        choice helps the twin's lift-off world but not all effects together (module
+        docstring, Unilateral tyre).
     reference : float
         Length [m] that sets the bins (above).  More bins (a shorter reference) see
         more of the filter but also more of what the linear model misses; 0.2 m was
@@ -1514,10 +1684,10 @@ def fit_contact_length(logs, params: ProfileParams | None = None, model: FullVeh
                              f"{FIT_SNR:g} times the sensors' noise floor (ride over rougher roads)")
         return vbar[keep], resp[keep]
 
-    def nll(c: _Core, v: np.ndarray, r: np.ndarray, cuts: np.ndarray) -> np.ndarray:
+    def nll(c: _Core, v: np.ndarray, r: np.ndarray, cuts: np.ndarray, unilateral: bool = False) -> np.ndarray:
         out = np.zeros((g.size, cuts.size))
         for i0 in range(0, v.size, 512):  # in slices: bounded memory for long rides
-            out += c.contact_nll(v[i0:i0 + 512], r[i0:i0 + 512], g, reference, cuts)
+            out += c.contact_nll(v[i0:i0 + 512], r[i0:i0 + 512], g, reference, cuts, unilateral)
         return out
 
     # stage 1, the cutoff (when not given): every candidate on the same bins, to f_max
@@ -1537,6 +1707,13 @@ def fit_contact_length(logs, params: ProfileParams | None = None, model: FullVeh
     v_fit, r_fit = evidence(min(cut, cfg.f_max_hz) if cut > 0 else cfg.f_max_hz)
     used = int(v_fit.size)
     total = nll(core2, v_fit, r_fit, np.array([cut]))[:, 0]
+    unilateral, tyre_nll = False, 0.0
+    if tyre:  # stage 3, the tyre: the unilateral tyre's profile over the same bins
+        core3 = _core_for(dataclasses.replace(core2.cfg, unilateral_tyre=True), model)
+        total_u = nll(core3, v_fit, r_fit, np.array([cut]), unilateral=True)[:, 0]
+        tyre_nll = float(total_u.min() - total.min())
+        if tyre_nll < 0:
+            unilateral, total = True, total_u
     i = int(np.argmin(total))
     best = float(g[i])
     if 0 < i < g.size - 1:  # parabola through the minimum and its neighbours
@@ -1545,7 +1722,7 @@ def fit_contact_length(logs, params: ProfileParams | None = None, model: FullVeh
     within = g[rel <= 1.92 * core.bin_count_factor]  # chi2(1) 95 %, correlated bins count less
     return ContactFit(best, tuple(float(v) for v in g), tuple(float(v) for v in rel),
                       (float(within.min()), float(within.max())), used, bool(i == g.size - 1),
-                      cut, tuple(float(v) for v in fc), tuple(float(v) for v in cut_rel))
+                      cut, tuple(float(v) for v in fc), tuple(float(v) for v in cut_rel), unilateral, tyre_nll)
 
 def sensor_filter_h2(f: np.ndarray, cutoff_hz: float) -> np.ndarray:
     """|H_s(f)|² of a sensor's anti-alias low-pass (``ProfileParams.sensor_cutoff_hz``):

@@ -40,7 +40,8 @@ def as_dicts(results):
 HOLD_OPTIONS = ({}, {"contact_length": 0.15}, {"contact_length": 0.15, "contact_filter": False},
                 {"validity": VALIDITY_CHECKS, "kurtosis_max": 3.3, "limit_margin": 0.06},  # some buffers rejected
                 {"sensors": ("acc_body", "pitch_rate"), "validity": VALIDITY_CHECKS, "free_fall_margin": 0.7},
-                {"sensors": ("acc_body", "pitch_rate"), "line_mask": True, "line_ratio": 3.0})
+                {"sensors": ("acc_body", "pitch_rate"), "line_mask": True, "line_ratio": 3.0},
+                {"unilateral_tyre": True, "contact_length": 0.15, "tyre_iterations": 2})
 
 
 @settings(max_examples=25, deadline=None)
@@ -610,3 +611,75 @@ def test_limit_share_lets_a_brief_touch_pass():
 def test_limit_share_and_cutoff_are_validated(bad):
     with pytest.raises(ValueError, match=next(iter(bad))):
         ProfileParams(**bad)
+
+
+# ------------------------------------------------------------------- unilateral tyre
+def test_tyre_gains_equal_the_integral_written_out():
+    """N = Phi(delta_s / sigma_delta): sigma_delta^2 = G_d int |delta(v n)|^2 (n / n0)^-2
+    sinc^2(n L) dn over the ISO band, here on a fine linear grid with the model's own
+    frequency response (not the core's log-grid trapezoid and per-axle solve)."""
+    from scipy.special import ndtr
+    from roadclass.models.constants import G_N
+    L = 0.1
+    core = _Core(ProfileParams(variant="ml", unilateral_tyre=True, contact_length=L), MODEL)
+    vp = MODEL.params
+    static = np.array([(vp.m_s * vp.b / vp.p + vp.m_ft) * G_N, (vp.m_s * (vp.p - vp.b) / vp.p + vp.m_rr) * G_N]) / vp.k_T
+    v, gd = np.array([5.0, 12.0, 30.0]), np.array([2e-3, 3e-4, 8e-6])
+    got = core.tyre_gains(v, gd, np.ones((3, 2)))
+    n = np.linspace(iso8608.BAND_MIN, iso8608.BAND_MAX, 40001)
+    for i in range(3):
+        H = MODEL.frequency_response(v[i] * n, v[i])
+        zf, zr = H[4], H[5]
+        d = np.stack([1.0 - zf, np.exp(-2j * np.pi * n * vp.p) - zr])
+        g = gd[i] * (n / iso8608.N0) ** -2.0 * np.sinc(n * L) ** 2
+        var = np.trapezoid(np.abs(d) ** 2 * g[None, :], n, axis=1)
+        np.testing.assert_allclose(got[i], np.clip(ndtr(static / np.sqrt(var)), 0.05, 1.0), rtol=2e-3)
+    assert np.all(np.diff(got[:, 0]) > 0)  # rougher (here: slower, rougher) roads unload the tyre more
+    assert np.array_equal(core.tyre_gains(v, np.array([np.nan, 0.0, -1.0]), np.ones((3, 2))), np.ones((3, 2)))
+
+
+def test_unilateral_tyre_only_acts_where_the_tyre_would_pull():
+    """In the linear world (the tyre pulls) a smooth fast road leaves the tyre loaded:
+    the unilateral estimate equals the linear one; on a rough slow road the equivalent
+    tyre is softer, the expected response smaller, the estimate rougher."""
+    smooth, rough = ride("B", 30.0, 30.0, seed=331), ride("F", 7.0, 30.0, seed=332)
+    for sig, same in ((smooth, True), (rough, False)):
+        a = classify_log(sig, variant="ml")
+        b = classify_log(sig, variant="ml", unilateral_tyre=True)
+        ga, gb = a.columns["gd_n0"][:-1], b.columns["gd_n0"][:-1]  # the last, incomplete buffer has none
+        if same:
+            np.testing.assert_allclose(gb, ga, rtol=1e-3)  # gains of 0.9999: Phi far out
+        else:
+            assert np.all(gb > ga) and np.median(gb / ga) > 1.5, np.median(gb / ga)
+
+
+def test_unilateral_tyre_holds_in_the_twin_with_lift_off():
+    """The reality twin with unilateral tyres only (lift-off), an F road at 7.4 m/s
+    (the wheels off the road ~55 % of the time): the linear tyre reads the road about
+    a class smoother, the unilateral one within half a class, and a contact fit on the
+    ride picks the unilateral tyre (a ride in the linear world: the linear one)."""
+    from roadclass.estimators.profile import fit_contact_length
+    from roadclass.models.road import build_track
+    from roadclass.models.twin.params import TwinParams
+    from roadclass.models.twin.simulate import simulate_twin
+    v = 7.4
+    road = build_track([("F", v * 60.0 + 30.0)], seed=333)
+    twin = simulate_twin(None, road, constant_speed(v, 60.0), TwinParams.with_effects("lift_off"), seed=0)
+    sig = twin.signals()
+    assert 1.0 - np.mean(twin.truth["contact_front"]) > 0.3  # the wheel is in the air a lot
+    true = iso8608.gd_n0("F")
+    bias = {u: np.nanmean(np.log2(classify_log(sig, variant="ml", unilateral_tyre=u).columns["gd_n0"] / true))
+            for u in (False, True)}
+    assert bias[False] < -0.5 and abs(bias[True]) < 0.5, bias
+    fit = fit_contact_length(sig, ProfileParams(variant="ml"), MODEL, cutoffs=(0.0,), tyre=True)
+    assert fit.unilateral_tyre and fit.tyre_nll < 0, fit
+    lin = fit_contact_length(ride("F", 7.4, 60.0, seed=334), ProfileParams(variant="ml"), MODEL, cutoffs=(0.0,),
+                             tyre=True)
+    assert not lin.unilateral_tyre and lin.tyre_nll > 0, lin
+
+
+@pytest.mark.parametrize("bad", [{"unilateral_tyre": 1}, {"tyre_iterations": 0}, {"tyre_iterations": True},
+                                 {"tyre_iterations": 2.0}])
+def test_unilateral_tyre_options_are_checked(bad):
+    with pytest.raises(ValueError, match=next(iter(bad))):
+        ProfileParams(variant="ml", **bad)
