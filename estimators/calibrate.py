@@ -203,6 +203,12 @@ class CalibrationOptions:
         then fitted for it.  None (default): fitted with the contact length (on the
         twin it finds a single filter, 33.6 Hz for 30 Hz, but not beside friction and
         the contact patch: all effects, 0 Hz and 0.24 m -- give the spec if you have it).
+    fit_tyre : bool
+        Also choose the profile estimator's tyre model by the likelihood, the linear
+        tyre or the unilateral one that cannot pull (``fit_contact_length(tyre=True)``,
+        ``ProfileParams.unilateral_tyre``; default False: the linear tyre).  On the
+        twin it helps where lift-off is the only nonlinearity and costs accuracy with
+        every effect together (``estimators.profile``, Unilateral tyre).
     """
 
     absolute_travel: bool = True
@@ -216,9 +222,10 @@ class CalibrationOptions:
     payload_height: float = 0.3
     contact: bool = True
     sensor_cutoff_hz: float | None = None
+    fit_tyre: bool = False
 
     def __post_init__(self):
-        for name in ("absolute_travel", "extrapolate", "contact"):
+        for name in ("absolute_travel", "extrapolate", "contact", "fit_tyre"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"CalibrationOptions.{name}: must be true or false, got {getattr(self, name)!r}")
         if self.sensor_cutoff_hz is not None:
@@ -331,7 +338,10 @@ class CalibrationResult:
                 f"{self.contact.n_buffers} buffers" + (", at the grid's edge" if self.contact.at_edge else "") + "); "
                 + ("travel sensors' low-pass: none" if self.contact.sensor_cutoff_hz <= 0 else
                    f"travel sensors' low-pass {self.contact.sensor_cutoff_hz:.1f} Hz")
-                + (" (given)" if self.options.sensor_cutoff_hz is not None else " (fitted)")]))
+                + (" (given)" if self.options.sensor_cutoff_hz is not None else " (fitted)")
+                + "; tyre: " + ("unilateral (cannot pull)" if self.contact.unilateral_tyre else "linear (the paper's)")
+                + (f", fitted (NLL unilateral - linear {self.contact.tyre_nll:+.0f})" if self.options.fit_tyre
+                   else "")]))
 
     def to_toml(self) -> str:
         """The fitted vehicle as TOML: a ``[vehicle]`` table (``VehicleParams.from_toml``
@@ -339,7 +349,8 @@ class CalibrationResult:
         ``[springs.rear]``: the fitted static travel as the sag, where the rate is the
         fitted k -- what :func:`load_nominal` needs to calibrate from this file again)
         the profile estimator's fitted settings (``[estimator]``: ``contact_length``
-        [m] and ``sensor_cutoff_hz`` [Hz], which ``roadclass analyze --vehicle`` reads) and the fit's diagnostics
+        [m], ``sensor_cutoff_hz`` [Hz] and ``unilateral_tyre``, which ``roadclass
+        analyze --vehicle`` reads) and the fit's diagnostics
         (``[calibration]``, informative)."""
         lines = ["# Vehicle fitted by roadclass calibrate (estimators.calibrate): the nominal vehicle",
                  "# with the payload from the sag of the travel sensors.  SI units.", "[vehicle]"]
@@ -351,7 +362,8 @@ class CalibrationResult:
             lines += [f"{k} = {_toml_value(v)}" for k, v in spec.items()]
         if self.contact is not None:
             lines += ["", "[estimator]", f"contact_length = {_toml_value(self.contact.contact_length)}",
-                      f"sensor_cutoff_hz = {_toml_value(self.contact.sensor_cutoff_hz)}"]
+                      f"sensor_cutoff_hz = {_toml_value(self.contact.sensor_cutoff_hz)}",
+                      f"unilateral_tyre = {'true' if self.contact.unilateral_tyre else 'false'}"]
         lines += ["", "[calibration]"]
         d = self.to_dict()
         for k in ("payload_mass_kg", "payload_mass_se_kg", "payload_x_from_rear_m", "payload_x_se_m",
@@ -530,17 +542,17 @@ def _buffers(signals: Mapping, opts: CalibrationOptions, sags: tuple):
 
 
 def fit_contact(logs, vehicle: VehicleParams, *, absolute_travel: bool, buffer_s: float = 1.0,
-                fs: float = 100.0, sensor_cutoff_hz: float | None = None) -> ContactFit | None:
+                fs: float = 100.0, sensor_cutoff_hz: float | None = None, tyre: bool = False) -> ContactFit | None:
     """The tyre's effective contact length and the deflection sensors' low-pass for the
     profile estimator of ``vehicle``
     (``estimators.profile.fit_contact_length`` on the spring deflections with the
     ``"ml"`` variant, every validity check and the line mask, as ``roadclass analyze``
-    runs it); None when no buffer of ``logs`` (one signal mapping or several) passes
-    the checks."""
+    runs it), with the tyre model when ``tyre``; None when no buffer of ``logs`` (one
+    signal mapping or several) passes the checks."""
     hold = {**hold_options(vehicle, absolute_travel=absolute_travel), "contact_length": 0.0}
     cfg = ProfileParams(buffer_s=buffer_s, fs=fs, variant="ml", sensors=("defl_front", "defl_rear"), **hold)
     try:
-        return fit_contact_length(logs, cfg, FullVehicleModel(vehicle),
+        return fit_contact_length(logs, cfg, FullVehicleModel(vehicle), tyre=tyre,
                                   **({} if sensor_cutoff_hz is None else {"cutoffs": (float(sensor_cutoff_hz),)}))
     except ValueError:  # no buffer passes the estimator's checks: no contact length to fit
         return None
@@ -649,7 +661,7 @@ def calibrate(signals: Mapping[str, np.ndarray], nominal: VehicleParams | None =
         raise ValueError(f"calibrate: the fitted vehicle is implausible (payload {mass:+.1f} kg at "
                          f"{xp:.2f} m ahead of the rear axle): {exc}") from None
     contact = (fit_contact(signals, vehicle, absolute_travel=opts.absolute_travel, buffer_s=opts.buffer_s, fs=opts.fs,
-                           sensor_cutoff_hz=opts.sensor_cutoff_hz) if opts.contact else None)
+                           sensor_cutoff_hz=opts.sensor_cutoff_hz, tyre=opts.fit_tyre) if opts.contact else None)
     return CalibrationResult(vehicle=vehicle, nominal=nominal, springs=dict(springs), static_travel=st,
                              static_travel_se=st_se, vibration_shift=shift, load_change=dW, load_change_se=dW_se,
                              payload_mass=mass, payload_mass_se=mass_se, payload_x_from_rear=xp, payload_x_se=xp_se,

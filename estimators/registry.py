@@ -231,8 +231,9 @@ def profile_params(ctx: Context) -> ProfileParams:
     (``estimators.profile.hold_options`` of the log's vehicle: validity checks with
     lower bounds, the tyre's contact filter, the line mask; travel convention told
     from the signals), ``options.contact_length`` [m] replacing the vehicle's static
-    contact length and ``options.sensor_cutoff_hz`` [Hz] the travel sensors' low-pass
-    when given (fitted ones: ``roadclass calibrate``)."""
+    contact length, ``options.sensor_cutoff_hz`` [Hz] the travel sensors' low-pass and
+    ``options.unilateral_tyre`` the tyre model when given (fitted ones: ``roadclass
+    calibrate``)."""
     o = ctx.options
     sensors = tuple(c for c in ctx.channels if c != "speed")
     defl = tuple(c for c in sensors if c in ("defl_front", "defl_rear"))
@@ -247,6 +248,8 @@ def profile_params(ctx: Context) -> ProfileParams:
         for k in ("contact_length", "sensor_cutoff_hz"):  # fitted by roadclass calibrate, or given
             if getattr(o, k, None) is not None:
                 extra[k] = float(getattr(o, k))
+        if getattr(o, "unilateral_tyre", None) is not None:
+            extra["unilateral_tyre"] = bool(o.unilateral_tyre)
     return ProfileParams(buffer_s=o.buffer_s, fs=o.fs, variant=variant, sensors=sensors, **extra)
 
 
@@ -319,7 +322,7 @@ def _profile_describe(ctx: Context) -> dict:
     if getattr(ctx.options, "hold", False):
         d["hold"] = {"validity": list(p.validity), "contact_length_m": p.contact_length, "line_mask": p.line_mask,
                      "absolute_travel": p.absolute_travel, "bounds": p.bounds, "limit_share": p.limit_share,
-                     "sensor_cutoff_hz": p.sensor_cutoff_hz}
+                     "sensor_cutoff_hz": p.sensor_cutoff_hz, "unilateral_tyre": p.unilateral_tyre}
     return d
 
 

@@ -34,6 +34,10 @@ def add_arguments(parser) -> None:
     a.add_argument("--sensor-cutoff", type=float, dest="sensor_cutoff", metavar="HZ",
                    help="-3 dB frequency of the travel sensors' anti-alias filter for the real-bike options [Hz] "
                         "(default: the vehicle TOML's from roadclass calibrate, else none)")
+    a.add_argument("--tyre", choices=("linear", "unilateral"), default=None,
+                   help="tyre model of the profile estimator for the real-bike options: linear (the paper's, it can "
+                        "pull) or unilateral (it cannot; default: the vehicle TOML's from roadclass calibrate, else "
+                        "linear)")
     a.add_argument("--slope-source", default="auto", dest="slope_source",
                    help="slope for the hilliness: channel (the log's slope), kalman (filter on accel_x) or "
                         "auto (default: channel if the log has one)")
@@ -74,8 +78,10 @@ def run(args) -> int:
         fitted = vehicle_estimator_settings(args.vehicle)
         contact = args.contact_length / 1000.0 if args.contact_length is not None else fitted.get("contact_length")
         cutoff = args.sensor_cutoff if args.sensor_cutoff is not None else fitted.get("sensor_cutoff_hz")
+        tyre = (args.tyre == "unilateral") if args.tyre is not None else fitted.get("unilateral_tyre")
         opts = AnalyzeOptions(variant=args.variant, hold=args.hold, profile_sensors=args.profile_sensors,
-                              contact_length=contact, sensor_cutoff_hz=cutoff, buffer_s=args.buffer_s, chunk_s=args.chunk_s,
+                              contact_length=contact, sensor_cutoff_hz=cutoff, unilateral_tyre=tyre,
+                              buffer_s=args.buffer_s, chunk_s=args.chunk_s,
                               timestamps=not args.no_timestamps, slope_source=args.slope_source)
         prof = analyze_log(args.log, vehicle=vehicle, channel_map=_channel_map_arg(args.map), options=opts,
                            truth=truth, progress=not args.quiet, dbc=args.dbc)

@@ -32,6 +32,9 @@ def add_arguments(parser) -> None:
     a.add_argument("--sensor-cutoff", type=float, dest="sensor_cutoff", metavar="HZ",
                    help="-3 dB frequency of the travel sensors' anti-alias filter from their spec [Hz] (0: none; "
                         "default: fitted with the tyre contact length)")
+    a.add_argument("--fit-tyre", action="store_true", dest="fit_tyre",
+                   help="also choose the profile estimator's tyre model by the likelihood: linear (the paper's) or "
+                        "unilateral (cannot pull); default: linear")
     a.add_argument("--map", action="append", metavar="CANONICAL=RAW[UNIT]",
                    help="channel map entry (repeatable), e.g. defl_front=ForkPos[mm]; or one TOML file")
     a.add_argument("--dbc", help="DBC file decoding a log of raw CAN frames (BLF, ASC, MF4 bus logging)")
@@ -58,7 +61,8 @@ def run(args) -> int:
         cmap = cmap[0]
     signals = read_log(log, channel_map=cmap, dbc=args.dbc)
     result = calibrate(signals, nominal, springs, absolute_travel=not args.relative,
-                       payload_height=args.payload_height, sensor_cutoff_hz=args.sensor_cutoff)
+                       payload_height=args.payload_height, sensor_cutoff_hz=args.sensor_cutoff,
+                       fit_tyre=args.fit_tyre)
     print(result.summary())
     print(f"wrote {result.write_toml(out)}")
     return 0

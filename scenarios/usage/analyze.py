@@ -143,6 +143,11 @@ class AnalyzeOptions:
         -3 dB frequency of the travel sensors' anti-alias low-pass for ``hold`` [Hz]
         (``estimators.profile.ProfileParams.sensor_cutoff_hz``); None (default): none
         (0), or the vehicle TOML's from ``roadclass calibrate``.
+    unilateral_tyre : bool or None
+        The profile estimator's equivalent tyre of a tyre that cannot pull, for
+        ``hold`` (``estimators.profile.ProfileParams.unilateral_tyre``); None
+        (default): off (the paper's tyre), or the vehicle TOML's from ``roadclass
+        calibrate`` (which switches it on where it fits the ride better).
     buffer_s : float
         Buffer length Delta t_buf [s] of the profile estimator.
     fs : float
@@ -162,6 +167,7 @@ class AnalyzeOptions:
     profile_sensors: str = "auto"
     contact_length: float | None = None
     sensor_cutoff_hz: float | None = None
+    unilateral_tyre: bool | None = None
     buffer_s: float = 1.0
     fs: float = 100.0
     chunk_s: float = 60.0
@@ -180,6 +186,8 @@ class AnalyzeOptions:
             positive("AnalyzeOptions.contact_length", self.contact_length, "m", allow_zero=True)
         if self.sensor_cutoff_hz is not None:
             positive("AnalyzeOptions.sensor_cutoff_hz", self.sensor_cutoff_hz, "Hz", allow_zero=True)
+        if self.unilateral_tyre is not None and not isinstance(self.unilateral_tyre, bool):
+            raise ValueError(f"AnalyzeOptions.unilateral_tyre: must be a bool or None, got {self.unilateral_tyre!r}")
         if self.slope_source not in SLOPE_SOURCES:
             raise ValueError(f"AnalyzeOptions.slope_source: unknown {self.slope_source!r}; valid: "
                              f"{', '.join(SLOPE_SOURCES)}")
@@ -211,7 +219,7 @@ def load_vehicle(path: str | os.PathLike | None) -> VehicleParams:
 
 #: Keys of a vehicle TOML's ``[estimator]`` table (``roadclass calibrate`` writes them)
 #: and their units: the fitted tyre contact length, the travel sensors' low-pass.
-ESTIMATOR_KEYS: dict = {"contact_length": "m", "sensor_cutoff_hz": "Hz"}
+ESTIMATOR_KEYS: dict = {"contact_length": "m", "sensor_cutoff_hz": "Hz", "unilateral_tyre": bool}
 
 
 def vehicle_estimator_settings(path: str | os.PathLike | None) -> dict:
@@ -231,7 +239,15 @@ def vehicle_estimator_settings(path: str | os.PathLike | None) -> dict:
     if bad:
         raise ValueError(f"vehicle {p}: [estimator] has unknown key(s) {', '.join(bad)}; valid: "
                          f"{', '.join(ESTIMATOR_KEYS)}")
-    return {k: positive(f"vehicle {p}: [estimator] {k}", v, ESTIMATOR_KEYS[k], allow_zero=True) for k, v in est.items()}
+    out = {}
+    for k, v in est.items():
+        if ESTIMATOR_KEYS[k] is bool:  # a switch, not a quantity
+            if not isinstance(v, bool):
+                raise ValueError(f"vehicle {p}: [estimator] {k}: must be true or false, got {v!r}")
+            out[k] = v
+        else:
+            out[k] = positive(f"vehicle {p}: [estimator] {k}", v, ESTIMATOR_KEYS[k], allow_zero=True)
+    return out
 
 
 # ------------------------------------------------------------------------- planning

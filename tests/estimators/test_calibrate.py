@@ -7,6 +7,7 @@ static equilibrium (models.twin.vehicles.static_sag) and its loaded vehicle
 integral of a linearly rising spring rate)."""
 import dataclasses
 import math
+import tomllib
 
 import numpy as np
 import pytest
@@ -133,6 +134,8 @@ def test_toml_round_trip_and_recalibration(all_effects_passenger, tmp_path):
     r = calibrate(all_effects_passenger, nominal, springs)
     path = r.write_toml(tmp_path / "vehicle.toml")
     assert VehicleParams.from_toml(path) == r.vehicle
+    est = tomllib.loads(path.read_text())["estimator"]
+    assert est["unilateral_tyre"] is False and r.contact.tyre_nll == 0.0  # not fitted unless asked
     v2, s2 = load_nominal(str(path))
     assert v2 == r.vehicle and s2["rear"].sag == pytest.approx(r.static_travel["rear"])
     # calibrating the calibrated vehicle on the same ride finds nothing more to add

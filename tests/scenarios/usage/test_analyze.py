@@ -633,6 +633,28 @@ def test_a_calibrated_contact_length_reaches_the_profile_estimator(ride_files, t
     assert rc == 2 and "unknown key(s) contact" in err and len(err.strip().splitlines()) == 1
 
 
+def test_a_fitted_tyre_model_reaches_the_profile_estimator(ride_files, tmp_path, capsys):
+    """[estimator] unilateral_tyre (roadclass calibrate --fit-tyre) switches the
+    profile estimator's unilateral tyre on; --tyre overrides it; it must be a boolean."""
+    log, _ = ride_files
+    short = tmp_path / "short.csv"
+    short.write_text("\n".join(log.read_text().splitlines()[:6002]) + "\n")
+    veh = tmp_path / "bike.toml"
+    veh.write_text("[vehicle]\nm_s = 283.0\n\n[estimator]\nunilateral_tyre = true\n")
+    for name, extra, want in (("a", [], True), ("b", ["--tyre", "linear"], False)):
+        out = tmp_path / name
+        assert cli_main_quiet(["analyze", short, "--vehicle", veh, "--out", out, "--quiet", *extra]) == 0
+        assert json.loads((out / "usage_profile.json").read_text())["estimators"]["profile"]["hold"][
+            "unilateral_tyre"] is want
+    out = tmp_path / "c"
+    assert cli_main_quiet(["analyze", short, "--out", out, "--quiet"]) == 0  # no TOML: the linear tyre
+    assert json.loads((out / "usage_profile.json").read_text())["estimators"]["profile"]["hold"][
+        "unilateral_tyre"] is False
+    veh.write_text("[vehicle]\nm_s = 283.0\n\n[estimator]\nunilateral_tyre = 1\n")
+    rc, _, err = _main(["analyze", short, "--vehicle", veh, "--out", tmp_path / "d", "--quiet"], capsys)
+    assert rc == 2 and "unilateral_tyre" in err and "true or false" in err
+
+
 def test_profile_sensors_auto_takes_the_deflections_when_the_log_has_both(tmp_path):
     """A log with deflections and IMU: ``profile_sensors="auto"`` runs the profile
     estimator on the deflections (variant auto -> ml), ``"all"`` on all four; an IMU
