@@ -602,7 +602,7 @@ def knowledge_run_args(name: str, scn: RealisticScenario) -> dict:
 
 def estimator_vehicle(scn: RealisticScenario, world: str, knowledge: str = "nominal",
                       calibration_seed: int | None = None, workdir: Path | None = None,
-                      scored_seeds=()) -> tuple:
+                      scored_seeds=(), fit_tyre: bool = False) -> tuple:
     """The vehicle the estimator uses in ``world`` (module docstring): (VehicleParams,
     dict of what it is).
 
@@ -624,6 +624,11 @@ def estimator_vehicle(scn: RealisticScenario, world: str, knowledge: str = "nomi
         Seeds of the rides the estimator is scored on besides the scenario's
         ``seeds``; the calibration seed must be none of them (a ride is never both
         fitted and scored).
+    fit_tyre : bool
+        ``"calibrated"``: also choose the profile estimator's tyre model by the
+        likelihood (``estimators.calibrate.fit_contact``; default False, the linear
+        tyre); the dict then says ``unilateral_tyre``, which ``contact_length =
+        "fitted"`` takes with the contact length.
     """
     vehicle, base = catalogue(scn)
     if knowledge not in VEHICLE_KNOWLEDGE:
@@ -645,7 +650,7 @@ def estimator_vehicle(scn: RealisticScenario, world: str, knowledge: str = "nomi
                          f"calibrate on another ride (tuning_seeds: {list(scn.tuning_seeds)})")
     if workdir is None:
         with tempfile.TemporaryDirectory(prefix="roadclass-calibration-") as tmp:
-            return estimator_vehicle(scn, world, knowledge, calibration_seed, Path(tmp), scored_seeds)
+            return estimator_vehicle(scn, world, knowledge, calibration_seed, Path(tmp), scored_seeds, fit_tyre)
     road = profile_runner.profile_track(scn.ramp_scenario(), calibration_seed, vehicle.p)
     (ride, _), = ramp_rides(scn, world, calibration_seed, road, Path(workdir))
     nominal, springs = catalogue_nominal(scn.vehicle)
@@ -657,10 +662,11 @@ def estimator_vehicle(scn: RealisticScenario, world: str, knowledge: str = "nomi
     rides = [ride] + [r for r, _ in constant_rides(scn, world, calibration_seed, constant_roads(scn, calibration_seed),
                                                    Path(workdir))]
     contact = fit_contact([r.signals for r in rides], fit.vehicle, absolute_travel=tp.sensors.absolute_travel,
-                          buffer_s=scn.buffer_s, sensor_cutoff_hz=sensor_cutoff(tp))
+                          buffer_s=scn.buffer_s, sensor_cutoff_hz=sensor_cutoff(tp), tyre=fit_tyre)
     return fit.vehicle, {"vehicle": fit.vehicle.to_dict(), "seed": int(calibration_seed), "fit": fit.to_dict(),
                          "contact": None if contact is None else contact.to_dict(),
-                         "contact_length_m": None if contact is None else contact.contact_length}
+                         "contact_length_m": None if contact is None else contact.contact_length,
+                         "unilateral_tyre": False if contact is None else contact.unilateral_tyre}
 
 
 def _linear_sag(v) -> tuple[float, float]:
@@ -691,7 +697,7 @@ def _resolve(config) -> RealisticScenario:
 
 def run(config, seeds=None, out=None, progress=True, *, quick=False, worlds=None,
         profile_options: dict | None = None, vehicle_knowledge: str = "nominal",
-        calibration_seed: int | None = None, calibration_scenario=None) -> RealisticValidation:
+        calibration_seed: int | None = None, calibration_scenario=None, fit_tyre: bool = False) -> RealisticValidation:
     """Run the realistic scenario family.
 
     Parameters
@@ -721,6 +727,8 @@ def run(config, seeds=None, out=None, progress=True, *, quick=False, worlds=None
     calibration_scenario : dict or RealisticScenario, optional
         The scenario whose rides calibrate (default ``config``): a run of a cut-down
         scenario (the report's) still calibrates on the full one's rides.
+    fit_tyre : bool
+        The calibration also chooses the tyre model (:func:`estimator_vehicle`).
     """
     t_start = time.perf_counter()
     full = _resolve(config)
@@ -746,7 +754,7 @@ def run(config, seeds=None, out=None, progress=True, *, quick=False, worlds=None
         for world in names:
             # the calibration ride: the full scenario's ramp (seed not a validation seed)
             v_est, info = estimator_vehicle(full if calibration_scenario is None else _resolve(calibration_scenario),
-                                            world, vehicle_knowledge, calibration_seed, Path(tmp), seeds)
+                                            world, vehicle_knowledge, calibration_seed, Path(tmp), seeds, fit_tyre)
             models[world] = FullVehicleModel(v_est)
             if vehicle_knowledge != "nominal":
                 calibration[world] = info
@@ -776,6 +784,7 @@ def run(config, seeds=None, out=None, progress=True, *, quick=False, worlds=None
                     raise ValueError("profile_options contact_length='fitted' needs vehicle_knowledge='calibrated' "
                                      "and a calibration ride whose buffers pass the checks")
                 opts["contact_length"] = fitted
+                opts["unilateral_tyre"] = bool(calibration[world].get("unilateral_tyre", False))
             if opts.get("absolute_travel", False) is False and models[world].params != vehicle:
                 opts.update(_nominal_reference(opts, vehicle, models[world].params))
             for (v, sname), rs in score_rows([r for r, _ in rides], scn, models[world], opts).items():

@@ -639,7 +639,8 @@ def _robustness_part(quick: bool, progress: bool, timing: dict) -> dict:
         configs.append({"name": name, "label": label, "pooled": pooled, "wall_time_s": res.timing["total_s"],
                         "sample": sample,
                         "calibration": {w: {"seed": c.get("seed"), "payload_kg": (c.get("fit") or {}).get("payload_mass_kg"),
-                                            "contact_length_m": c.get("contact_length_m")}
+                                            "contact_length_m": c.get("contact_length_m"),
+                                            "unilateral_tyre": bool(c.get("unilateral_tyre", False))}
                                         for w, c in res.calibration.items()},
                         "rows": [{k: r[k] for k in ("world", "track", "variant", "sensor_set", *ROBUSTNESS_FIELDS)}
                                  for r in res.rows]})
