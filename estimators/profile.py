@@ -745,8 +745,7 @@ class _Core:
             # log grid of n with the weights of a trapezoid in ln n times n (n / n0)^-2
             self.model = model
             self._rows = [OUTPUTS.index(o) for o in outs]
-            self.tyre_static = np.array([(vp.m_s * vp.b / vp.p + vp.m_ft) * G_N / vp.k_T,
-                                         (vp.m_s * (vp.p - vp.b) / vp.p + vp.m_rr) * G_N / vp.k_T])
+            self.tyre_static = np.array(static_wheel_loads(vp)) / vp.k_T
             ln = np.linspace(np.log(iso8608.BAND_MIN), np.log(iso8608.BAND_MAX), TYRE_GRID)
             tw = np.full(ln.size, ln[1] - ln[0])
             tw[[0, -1]] /= 2
@@ -940,12 +939,13 @@ class _Core:
             env = None
         if not (cfg.unilateral_tyre and self.opts["expected"]):
             return self._estimate_pass(P, H2, n, usable, env, vbar, sensor_ok, None)
+        # (a pass narrows its ``usable`` in place: each repeated pass gets a copy)
         # the unilateral tyre: each pass's estimate sets the tyres' equivalent gains of
         # the next (module docstring, "Unilateral tyre")
         gains = np.ones((vbar.size, 2))
         ratio = None
         for _ in range(cfg.tyre_iterations):
-            out = self._estimate_pass(P, H2, n, usable, env, vbar, sensor_ok, ratio)
+            out = self._estimate_pass(P, H2, n, usable.copy(), env, vbar, sensor_ok, ratio)
             gains = self.tyre_gains(vbar, out[2], gains)
             ratio = self.tyre_ratio(vbar, gains, H2)
         return self._estimate_pass(P, H2, n, usable, env, vbar, sensor_ok, ratio)
@@ -953,9 +953,8 @@ class _Core:
     def _estimate_pass(self, P, H2, n, usable, env, vbar, sensor_ok, ratio):
         """One estimate of :meth:`_estimate` (band values, band count, G_d(n0), class),
         the expected periodogram multiplied by ``ratio`` (B, S, nf) when given (the
-        unilateral tyre's |H_N|² / |H|²)."""
+        unilateral tyre's |H_N|² / |H|²).  Narrows ``usable`` (B, S, nf) in place."""
         cfg, opts = self.cfg, self.opts
-        usable = usable.copy()
         with np.errstate(divide="ignore", invalid="ignore"):
             log2n = np.log2(n)
             if opts["expected"]:
@@ -1733,6 +1732,13 @@ def sensor_filter_h2(f: np.ndarray, cutoff_hz: float) -> np.ndarray:
     return 1.0 / (1.0 + (f / cutoff_hz) ** 4)
 
 
+def static_wheel_loads(vehicle: VehicleParams) -> tuple[float, float]:
+    """Static tyre loads (W_front, W_rear) [N]: the sprung mass's share of the weight
+    on each axle, m_s g b / p and m_s g (p - b) / p, plus the unsprung mass's own."""
+    return ((vehicle.m_s * vehicle.b / vehicle.p + vehicle.m_ft) * G_N,
+            (vehicle.m_s * (vehicle.p - vehicle.b) / vehicle.p + vehicle.m_rr) * G_N)
+
+
 def tyre_contact_length(vehicle: VehicleParams, radius_front: float = 0.325, radius_rear: float = 0.318) -> float:
     """Static tyre contact length L [m] for ``ProfileParams.contact_length``: the mean of
     the front and rear chords L = 2 sqrt(2 R d - d²) of a rigid circle of radius R
@@ -1753,8 +1759,7 @@ def tyre_contact_length(vehicle: VehicleParams, radius_front: float = 0.325, rad
     float
         L [m] (0.158 m for the paper's Table 2 vehicle).
     """
-    w_f = (vehicle.m_s * vehicle.b / vehicle.p + vehicle.m_ft) * G_N
-    w_r = (vehicle.m_s * (vehicle.p - vehicle.b) / vehicle.p + vehicle.m_rr) * G_N
+    w_f, w_r = static_wheel_loads(vehicle)
     return 0.5 * (TyreParams.contact_length(radius_front, w_f, vehicle.k_T)
                   + TyreParams.contact_length(radius_rear, w_r, vehicle.k_T))
 

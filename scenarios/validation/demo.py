@@ -52,8 +52,8 @@ from pathlib import Path
 
 import numpy as np
 
+from roadclass.estimators.profile import static_wheel_loads
 from roadclass.models import iso8608
-from roadclass.models.constants import G_N
 from roadclass.models.iri import iri
 from roadclass.models.iso8608 import BAND_MAX, BAND_MIN, N0, ROAD_CLASSES
 from roadclass.models.road import CONVENTIONS, build_track, generate_profile, ramp_track_segments, welch_psd
@@ -362,8 +362,7 @@ def _ride_statistics(ride, track, model) -> dict:
     i.e. where a real tyre would leave the road; the linear model keeps pulling on it.
     """
     prm = model.params
-    static_front = (prm.m_s * prm.b / prm.p + prm.m_ft) * G_N  # [N]
-    static_rear = (prm.m_s * (prm.p - prm.b) / prm.p + prm.m_rr) * G_N
+    static_front, static_rear = static_wheel_loads(prm)  # [N]
     cls = track.class_at(np.clip(ride.x_front, 0.0, track.length), as_index=True)
     out = {"liftoff_definition": (
         "fraction of samples with z_wheel - z_R > F_static / k_T (tyre stiffness part only); "
