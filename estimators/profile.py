@@ -751,6 +751,7 @@ class _Core:
             tw[[0, -1]] /= 2
             self.tyre_n = np.exp(ln)
             self.tyre_w = tw * self.tyre_n * (self.tyre_n / iso8608.N0) ** -iso8608.WAVINESS
+            self.tyre_delay = np.exp(-2j * np.pi * self.tyre_n * self.wheelbase)  # the rear road at n
 
     def h2(self, vbar: np.ndarray) -> np.ndarray:
         """|H(f_k, v̄)|² for each buffer: (B, n_sensors, nf); bilinear from the stack
@@ -1043,7 +1044,7 @@ class _Core:
         if L > 0 and self.cfg.contact_filter:
             w = w * np.sinc(self.tyre_n * L)[None, :] ** 2
         d_front = 1.0 - H[:, 4]  # the front road minus the wheel
-        d_rear = np.exp(-2j * np.pi * self.tyre_n * self.wheelbase)[None, :] - H[:, 5]
+        d_rear = self.tyre_delay[None, :] - H[:, 5]
         var = np.stack([(np.abs(d_front) ** 2 * w).sum(1), (np.abs(d_rear) ** 2 * w).sum(1)], axis=1) * gd[ok, None]
         out[ok] = np.clip(ndtr(self.tyre_static[None, :] / np.sqrt(var)), TYRE_GAIN_MIN, 1.0)
         return out

@@ -497,10 +497,11 @@ class FullVehicleModel:
         w = 2 * np.pi * f  # (B, F)
         Z = (self.stiffness_matrix() - w[..., None, None] ** 2 * self.mass_matrix()
              + 1j * w[..., None, None] * self.damping_matrix())  # (B, F, 4, 4)
+        dkf, dkr = (gf - 1.0)[:, None] * p.k_T, (gr - 1.0)[:, None] * p.k_T  # K holds the model's own k_T
+        Z[..., 2, 2] += dkf
+        Z[..., 3, 3] += dkr
         zt = p.k_T + 1j * w * p.c_T  # one tyre's dynamic stiffness
-        tf, tr = (gf - 1.0)[:, None] * p.k_T + zt, (gr - 1.0)[:, None] * p.k_T + zt
-        Z[..., 2, 2] += tf - zt  # the model's own tyre is in K and C already
-        Z[..., 3, 3] += tr - zt
+        tf, tr = zt + dkf, zt + dkr
         delay = np.exp(-1j * w * p.p / v[:, None])
         rhs = np.zeros(f.shape + (4, 1), dtype=complex)
         rhs[..., 2, 0] = tf

@@ -147,7 +147,8 @@ class AnalyzeOptions:
         The profile estimator's equivalent tyre of a tyre that cannot pull, for
         ``hold`` (``estimators.profile.ProfileParams.unilateral_tyre``); None
         (default): off (the paper's tyre), or the vehicle TOML's from ``roadclass
-        calibrate`` (which switches it on where it fits the ride better).
+        calibrate`` (with ``--fit-tyre`` it switches it on where it fits the ride
+        better).
     buffer_s : float
         Buffer length Delta t_buf [s] of the profile estimator.
     fs : float
@@ -218,7 +219,8 @@ def load_vehicle(path: str | os.PathLike | None) -> VehicleParams:
 
 
 #: Keys of a vehicle TOML's ``[estimator]`` table (``roadclass calibrate`` writes them)
-#: and their units: the fitted tyre contact length, the travel sensors' low-pass.
+#: and their units: the fitted tyre contact length, the travel sensors' low-pass; the
+#: tyre model is a switch (``bool``: true or false).
 ESTIMATOR_KEYS: dict = {"contact_length": "m", "sensor_cutoff_hz": "Hz", "unilateral_tyre": bool}
 
 
