@@ -280,12 +280,36 @@ def test_tyre_gain_response_against_python_control():
         assert np.all(np.abs(a - ref) <= 1e-10 * np.abs(ref).max(axis=1, keepdims=True))
 
     close(H[0], m.frequency_response(f, 4.0))
+    np.testing.assert_array_equal(m.tyre_gain_response(f, v, gf, gr, outputs=("z_rr", "s_ft")), H[:, [5, 0]])
     for i in (1, 2):
         G = np.asarray(control.frequency_response(_per_axle_state_space(m, gf[i], gr[i]), 2 * np.pi * f).frdata)
         close(H[i], G[:, 0, :] + G[:, 1, :] * np.exp(-2j * np.pi * f * m.params.p / v[i])[None, :])
 
 
-@pytest.mark.parametrize("bad", [dict(speed=[0.0]), dict(gain_front=[0.0]), dict(gain_rear=[1.0, 1.0])])
+def test_tyre_gain_response_extra_damping_is_the_model_with_more_damping():
+    """Extra suspension damping (the seal friction's equivalent damper): the model built
+    with c_ft + d_f and c_rr + d_r, on its own and beside per-axle tyre gains
+    (python-control's state space of that model)."""
+    import control
+    import dataclasses
+    m = FullVehicleModel()
+    f = np.array([0.0, 0.9, 2.5, 11.0, 30.0])
+    v = np.array([6.0, 25.0])
+    df, dr = np.array([300.0, 4000.0]), np.array([150.0, 0.0])
+    gf, gr = np.array([1.0, 0.4]), np.array([1.0, 0.7])
+    H = m.tyre_gain_response(f, v, gf, gr, df, dr)
+    for i in range(2):
+        more = FullVehicleModel(dataclasses.replace(m.params, c_ft=m.params.c_ft + df[i], c_rr=m.params.c_rr + dr[i]))
+        G = np.asarray(control.frequency_response(_per_axle_state_space(more, gf[i], gr[i]), 2 * np.pi * f).frdata)
+        ref = G[:, 0, :] + G[:, 1, :] * np.exp(-2j * np.pi * f * m.params.p / v[i])[None, :]
+        assert np.all(np.abs(H[i] - ref) <= 1e-10 * np.abs(ref).max(axis=1, keepdims=True))
+    np.testing.assert_allclose(H[0], FullVehicleModel(dataclasses.replace(m.params, c_ft=800.0, c_rr=1150.0))
+                               .frequency_response(f, 6.0), rtol=0, atol=1e-10 * np.abs(H[0]).max())
+
+
+@pytest.mark.parametrize("bad", [dict(speed=[0.0]), dict(gain_front=[0.0]), dict(gain_rear=[1.0, 1.0]),
+                                 dict(damping_front=[-1.0]), dict(damping_rear=[np.nan]), dict(damping_front=[1.0, 2.0]),
+                                 dict(outputs=("s_ft", "z_body")), dict(outputs=())])
 def test_tyre_gain_response_refuses_bad_input(bad):
     kw = {**dict(speed=[10.0], gain_front=[1.0], gain_rear=[1.0]), **bad}
     with pytest.raises(ValueError):
