@@ -108,6 +108,8 @@ results above are unchanged; issue 9 part 3, measured on the twin's tuning seeds
   out of every corrected variant.
 * ``unilateral_tyre``: a tyre that cannot pull, by its equivalent linear spring (see
   Unilateral tyre).
+* ``friction_front`` / ``friction_rear``: the suspensions' seal friction, by its
+  equivalent linear damper (see Seal friction).
 
 Validity (``ProfileParams.validity``, each check by name; reasons in ``VALIDITY_REASONS``):
 
@@ -137,24 +139,25 @@ classified (+ share with a lower bound) / errors of 2+ classes; ``"ml"``, deflec
 bike, no checks) ideal 99.8 % / 100 % / 0, contact patch 73.8 %, lift-off 82.9 %, all
 effects 60.8 % / 100 % / 29; with :func:`hold_options` (``absolute_travel`` and
 ``sensor_cutoff_hz`` as the world's sensors) ideal 98.0 % / 93 % (+7) / 0, every effect
-alone 95.4-98.3 %, all 97.0 % / 92 % (+8) / 0; with the vehicle and the contact length
-calibrated on tuning seed 9201 (``estimators.calibrate``, :func:`fit_contact_length`)
-ideal 99.6 %, every effect alone 97.6 % (lift-off) ... 99.9 %, all effects 97.3 % / 92 %
-(+8, 334 of 334 bounds held) / 0 (tests/scenarios/validation/test_realistic_targets.py).
-Issue 9's target not reached: the lift-off world alone >= 98 % (97.6 %); with the tyre
-model fitted as well (``fit_contact_length(tyre=True)``, ``roadclass calibrate
---fit-tyre``; see Unilateral tyre) it is 99.2 %, but all effects fall to 96.4 % (the fit
-picks the unilateral tyre there too, with a contact length of 0.146 m for 0.175 m, and
-the low classes of the ramp read smoother), so the linear tyre stays the default.  What the
-remaining all-effects errors are, on tuning seeds 9203-9204: B read as A at speed (fork
-friction: the linear model has no stick phase; what is left of the bus's jitter) and
-low-speed buffers of the ramp read a class off either way; the rejected distance is
-mostly G and H (at top-out or full travel for more than a tenth of the buffer), whose
-lower bounds hold.  The steps there, same seeds, all effects: 94.7 % / 87.3 % (every
-check strict, no sensor filter) -> 94.7 % / 91.4 % (``limit_share`` 0.1) -> 96.2 % (the
-sensors' 30 Hz filter in E and the contact length fitted for it, on the buffers above
-the noise floor) -> 96.8 % (the reader puts the CAN stamps back on the sensor's clock)
--> 97.4 % (``sensor_cut`` 1.1: the bins just above f_c kept).
+alone 95.4-98.3 %, all 97.0 % / 92 % (+8) / 0; with the vehicle, the contact length, the
+tyre model and the seal friction calibrated on tuning seed 9201 (``estimators.calibrate``,
+:func:`fit_contact_length` with ``tyre`` and ``friction``, as ``roadclass calibrate``
+does by default) ideal 99.6 %, every effect alone 98.7 % (contact patch) ... 99.9 %,
+lift-off 99.2 %, all effects 97.9 % / 92 % (+8) / 0
+(tests/scenarios/validation/test_realistic_targets.py); the IMU alone (``"robust"``)
+ideal 99.7 %, every effect alone 97.7 % (engine vibration) ... 99.7 %, all effects
+91.4 %.  Before the tyre model and the friction were fitted (the contact length alone)
+the same table read lift-off 97.6 %, all effects 97.3 %, and for the IMU fork friction
+92.4 %, all effects 89.3 %.  What the remaining all-effects errors were, on tuning
+seeds 9203-9204 (before the friction): B read as A at speed (fork friction: the linear
+model has no stick phase; what is left of the bus's jitter) and low-speed buffers of
+the ramp read a class off either way; the rejected distance is mostly G and H (at
+top-out or full travel for more than a tenth of the buffer), whose lower bounds hold.
+The steps there, same seeds, all effects: 94.7 % / 87.3 % (every check strict, no
+sensor filter) -> 94.7 % / 91.4 % (``limit_share`` 0.1) -> 96.2 % (the sensors' 30 Hz
+filter in E and the contact length fitted for it, on the buffers above the noise
+floor) -> 96.8 % (the reader puts the CAN stamps back on the sensor's clock) -> 97.4 %
+(``sensor_cut`` 1.1: the bins just above f_c kept).
 
 Tried for the lift-off world and left out: a gain correction G_d / (1 - P_u), P_u the
 share of time the linear model's Gaussian tyre force (k_T, c_T on the road minus the
@@ -179,7 +182,7 @@ Linearization", 1990): for a zero-mean Gaussian tyre deflection δ with standard
 deviation σ_δ, the expected slope of the force max(0, W + k_T δ) is k_T Φ(δ_s / σ_δ),
 δ_s = W / k_T the static deflection.  Each axle's tyre stiffness becomes N k_T with
 N = Φ(δ_s / σ_δ) (c_T kept), σ_δ from the model with the tyres at N for the buffer's
-own road level (:meth:`_Core.tyre_gains`), and each pass multiplies E_k by
+own road level (:meth:`_Core.equivalent_terms`), and each pass multiplies E_k by
 |H_N|² / |H|² (``FullVehicleModel.tyre_gain_response``); the estimate and the gains
 are iterated ``tyre_iterations`` times from N = 1.  Where a smooth road keeps the tyre
 loaded, N rounds to 1 and the estimate is that of the linear tyre.
@@ -195,17 +198,46 @@ better) over-corrects, lift-off world 91.3 %; 1 / 2 / 5 gain updates 98.4 / 98.8
 m/s: N 0.72, the twin's wheel on the road 42 % of the time); it is the slope that
 reproduces the response spectrum.  The feedback of the estimate on its gains widens
 the scatter a little (all effects, E at 6-20 m/s, c_T scaled: standard deviation of
-log2 G_d 0.41 -> 0.48).  Not a default: in the linear world the tyre does pull, and
+log2 G_d 0.41 -> 0.48).  Not on by itself: in the linear world the tyre does pull, and
 there the option reads rough roads rougher (ideal twin, contact length 0: 91.3 %
-instead of 99.5 %).  ``fit_contact_length(tyre=True)`` (``roadclass calibrate
---fit-tyre``) decides from a ride by the likelihood (calibration seed 9201, ΔNLL
-unilateral - linear: ideal +297, contact patch +189, lift-off -226, all effects -71):
-right in each world alone, but with every effect together the unilateral tyre is the
-more likely one and the less accurate (held-out figures under "Measured" above); the
-lift-off world combined with any one other effect on tuning seeds 9203-9204 read better
-with it (end stops 97.3 % against 95.4 %, contact patch 97.8 / 96.7 %, friction 98.3 /
-97.5 %, progressive springs 99.1 / 98.1 %, damper asymmetry 97.8 / 97.5 %, payload 99.2
-/ 99.0 %), so what undoes it is the whole combination, not one effect.
+instead of 99.5 %).  ``fit_contact_length(tyre=True)`` (``roadclass calibrate``, by
+default) decides from a ride by the likelihood (calibration seed 9201, ΔNLL
+unilateral - linear: ideal +297, contact patch +189, lift-off -226, all effects -71).
+Fitted without the seal friction, the unilateral tyre cost accuracy with every effect
+together (held-out: all effects 96.4 % against 97.3 %, contact length 0.146 m), though
+the lift-off world combined with any one other effect on tuning seeds 9203-9204 read
+better with it (end stops 97.3 % against 95.4 %, contact patch 97.8 / 96.7 %, friction
+98.3 / 97.5 %, progressive springs 99.1 / 98.1 %, damper asymmetry 97.8 / 97.5 %,
+payload 99.2 / 99.0 %); with the friction fitted as well (below) the all-effects world
+reads 97.9 %.
+
+Seal friction (``ProfileParams.friction_front`` / ``friction_rear``, beyond the paper).
+The paper's suspension is a linear spring and damper; a fork's seals and bushings add a
+Coulomb force F_c sign(v) (the twin: 40 N front, 20 N rear).  A smooth road moves the
+suspension slowly, the fork sticks for part of the time and passes more of the road to
+the body: the IMU reads a B road at 25 m/s rougher by 0.54 in log2 G_d (a quarter of a
+class; A at 40 m/s by 1.0).  The option adds the equivalent viscous damper of
+statistical linearisation (Gaussian closure, as the tyre): for a zero-mean Gaussian deflection rate v with standard deviation σ_v the
+expected slope of F_c sign(v) is sqrt(2 / π) F_c / σ_v, σ_v² = G_d ∫ |2π v n s(v n)|²
+(n / n0)^-2 dn over the ISO band, s the suspension deflection of the model with that
+damping (:meth:`_Core.equivalent_terms`), capped at ``FRICTION_DAMPING_MAX``.  It is
+iterated with the estimate and the unilateral tyre's gains (``tyre_iterations``), each
+update relaxed to the geometric mean of the old and the new damping
+(:meth:`_Core.next_terms`: without it one buffer of the twin's all-effects ride cycled
+between 62 and 177 N s/m, and the fit's likelihood jumped by 70 at one force).
+
+``fit_contact_length(friction=FRICTION_GRID)`` fits the front force (the rear's
+``FRICTION_REAR_SHARE`` of it) from a ride, by turns with the contact length.  On the
+twin's calibration seed 9201: 35 N in the friction world (the twin's 40 N), 0 N in the
+ideal, lift-off and most other worlds, 10 N with the sensor errors, 36 N with every
+effect (and the unilateral tyre, contact length 0.158 m: the twin's static 0.158 m);
+on a 60 s ride of one road: 37-43 N on A, B, C and E roads.  Tuning seeds 9203-9206 (1 s,
+calibrated; deflections ``"ml"`` / IMU ``"robust"``): the friction fitted, the linear
+tyre: friction world 99.4 / 99.0 % (seeds 9203-9204: 99.2 / 99.0 %, without it 99.2 /
+92.6 %), lift-off 98.1 / 96.9 %, all effects 97.6 / 92.8 %; with the tyre fitted as
+well lift-off 99.1 / 98.5 %, all effects 97.6 / 92.4 %, every other world as with the
+linear tyre (the fit keeps it there).  Hence both are fitted by ``roadclass calibrate`` by default.  Cost:
+the equivalent terms are solved on ``TYRE_GRID`` points for every buffer and pass.
 
 "No data" in a band: no usable bin inside the band edges n_c/√2 ... n_c√2 (for the
 paper variant: no bin with f > 0 at all).  A buffer with fewer than ``min_bands``
@@ -256,6 +288,8 @@ __all__ = [
     "ContactFit",
     "CONTACT_GRID",
     "CUTOFF_GRID",
+    "FRICTION_GRID",
+    "FRICTION_REAR_SHARE",
     "fit_contact_length",
     "hold_options",
 ]
@@ -286,7 +320,8 @@ _UNITS = {"buffer_s": "s", "fs": "Hz", "v_min": "m/s", "gap_factor": "-", "sigma
           "speed_step": "m/s", "speed_max": "m/s", "f_max_hz": "Hz", "h2_floor": "-",
           "contact_length": "m", "contact_cut": "-", "travel_front": "m", "travel_rear": "m",
           "limit_margin": "m", "limit_share": "-", "sensor_cutoff_hz": "Hz", "sensor_cut": "-", "noise_level": "-", "free_fall_margin": "-", "kurtosis_max": "-", "speed_change_max": "-",
-          "line_ratio": "-", "unilateral_tyre": "-", "tyre_iterations": "-"}
+          "line_ratio": "-", "unilateral_tyre": "-", "tyre_iterations": "-", "friction_front": "N",
+          "friction_rear": "N"}
 
 
 @dataclass(frozen=True)
@@ -440,13 +475,22 @@ class ProfileParams:
         stiffness N k_T, N = Φ(δ_s / σ_δ) for the buffer's road level, iterated with
         the estimate (corrected variants; the paper's ignores it; see Unilateral tyre
         in the module docstring).  Default False (the paper's tyre);
-        ``fit_contact_length(tyre=True)`` (``roadclass calibrate --fit-tyre``) decides
+        ``fit_contact_length(tyre=True)`` (``roadclass calibrate``, by default) decides
         it from a ride.  Costly: the passes solve the 4-DOF model at every bin and
-        grid point; ``"ml"`` on a 600 s E road at 10 m/s took 1.75 s with it against
-        0.024 s without (343x against 25000x real time, this machine).
+        grid point; ``"ml"`` on a 600 s E road at 10 m/s took 0.28 s with it (0.31 s
+        with the seal friction as well) against 0.034 s without (about 2000x against
+        18000x real time, this machine).
     tyre_iterations : int
-        Updates of the tyre gains for ``unilateral_tyre`` [-] (default 5; see
-        Unilateral tyre).
+        Updates of the equivalent linear terms (``unilateral_tyre``, ``friction_front``,
+        ``friction_rear``) [-] (default 5; see Unilateral tyre).
+    friction_front, friction_rear : float
+        Coulomb friction F_c of the front and rear suspension's seals and bushings [N]
+        (default 0: none, the paper's model).  The stick phase of a fork stiffens a
+        smooth road's response; the estimator adds the equivalent viscous damping of
+        statistical linearisation, sqrt(2 / pi) F_c / σ_v, σ_v the RMS deflection rate
+        of the model with that damping for the buffer's road level, iterated with the
+        estimate as the unilateral tyre (corrected variants; see Seal friction in the
+        module docstring).  ``roadclass calibrate`` fits it from a ride (by default).
     line_ratio : float
         Threshold of ``line_mask`` [-].  For an ISO road P_k / E_k is exponential and
         the neighbours' median about ln 2 of its mean, so a bin of the road alone
@@ -494,6 +538,8 @@ class ProfileParams:
     line_ratio: float = 40.0
     unilateral_tyre: bool = False
     tyre_iterations: int = 5
+    friction_front: float = 0.0
+    friction_rear: float = 0.0
 
     def __post_init__(self):
         if self.variant not in VARIANTS:
@@ -535,6 +581,10 @@ class ProfileParams:
         if isinstance(self.tyre_iterations, bool) or not (isinstance(self.tyre_iterations, int)
                                                           and 1 <= self.tyre_iterations <= 50):
             raise ValueError(f"ProfileParams.tyre_iterations: must be an int in 1..50, got {self.tyre_iterations!r}")
+        for name in ("friction_front", "friction_rear"):
+            val = getattr(self, name)
+            if isinstance(val, bool) or not isinstance(val, (int, float)) or not 0.0 <= val <= FRICTION_MAX:
+                raise ValueError(f"ProfileParams.{name}: a friction force in [0, {FRICTION_MAX:g}] N, got {val!r}")
         if self.speed_max <= self.v_min:
             raise ValueError("ProfileParams.speed_max: must exceed v_min")
 
@@ -672,10 +722,16 @@ class _ExpectedPeriodogram:
 
 _EXPECTED_CACHE: dict = {}
 
-#: ``ProfileParams.unilateral_tyre``: points of the log grid of n over the ISO band on
-#: which σ_δ is integrated, and the least equivalent tyre gain.
-TYRE_GRID: int = 161
+#: ``ProfileParams.unilateral_tyre`` and friction: points of the log grid of n over the
+#: ISO band on which σ_δ and σ_v are integrated (81: the tyre gains within 1.4e-4 of
+#: those on 161 points, for half the solves), and the least equivalent tyre gain.
+TYRE_GRID: int = 81
 TYRE_GAIN_MIN: float = 0.05
+#: ``ProfileParams.friction_front`` / ``friction_rear``: the largest friction force
+#: accepted [N] and the largest equivalent damping [N s/m] (the damper range of
+#: ``VehicleParams``; beyond it the suspension is as good as locked in the band).
+FRICTION_MAX: float = 2000.0
+FRICTION_DAMPING_MAX: float = 2e4
 
 
 class _Core:
@@ -739,12 +795,15 @@ class _Core:
         if self._filtered and self.opts["expected"]:
             # bins beyond sensor_cut f_c are left out (as beyond contact_cut)
             self.f_usable &= ~(self._bound_sensor[:, None] & (self.f[None, :] > config.sensor_cut * fc))
-        if config.unilateral_tyre and self.opts["expected"]:
-            # the equivalent linear tyre (unilateral_tyre): the model, the rows of the
-            # sensors' outputs, the static tyre deflections W / k_T and the ISO band on a
-            # log grid of n with the weights of a trapezoid in ln n times n (n / n0)^-2
+        self.friction = np.array([config.friction_front, config.friction_rear], dtype=float)
+        self.equivalent = bool(self.opts["expected"] and (config.unilateral_tyre or np.any(self.friction > 0)))
+        if self.equivalent:
+            # the equivalent linear tyre and friction damping (unilateral_tyre,
+            # friction_front / _rear): the model, the rows of the sensors' outputs, the
+            # static tyre deflections W / k_T and the ISO band on a log grid of n with
+            # the weights of a trapezoid in ln n times n (n / n0)^-2
             self.model = model
-            self._rows = [OUTPUTS.index(o) for o in outs]
+            self._outs = tuple(outs)
             self.tyre_static = np.array(static_wheel_loads(vp)) / vp.k_T
             ln = np.linspace(np.log(iso8608.BAND_MIN), np.log(iso8608.BAND_MAX), TYRE_GRID)
             tw = np.full(ln.size, ln[1] - ln[0])
@@ -938,17 +997,17 @@ class _Core:
             usable &= (nl <= cfg.contact_cut)[:, None, :]
         else:
             env = None
-        if not (cfg.unilateral_tyre and self.opts["expected"]):
+        if not self.equivalent:
             return self._estimate_pass(P, H2, n, usable, env, vbar, sensor_ok, None)
         # (a pass narrows its ``usable`` in place: each repeated pass gets a copy)
-        # the unilateral tyre: each pass's estimate sets the tyres' equivalent gains of
-        # the next (module docstring, "Unilateral tyre")
-        gains = np.ones((vbar.size, 2))
+        # the unilateral tyre and the seal friction: each pass's estimate sets the
+        # equivalent terms of the next (module docstring, "Unilateral tyre")
+        terms = self.no_terms(vbar.size)
         ratio = None
         for _ in range(cfg.tyre_iterations):
             out = self._estimate_pass(P, H2, n, usable.copy(), env, vbar, sensor_ok, ratio)
-            gains = self.tyre_gains(vbar, out[2], gains)
-            ratio = self.tyre_ratio(vbar, gains, H2)
+            terms = self.next_terms(vbar, out[2], terms)
+            ratio = self.equivalent_ratio(vbar, terms, H2)
         return self._estimate_pass(P, H2, n, usable, env, vbar, sensor_ok, ratio)
 
     def _estimate_pass(self, P, H2, n, usable, env, vbar, sensor_ok, ratio):
@@ -1024,39 +1083,80 @@ class _Core:
         cls = np.where(good, pick, -1).astype(np.int8)
         return band, nb, gd, cls
 
-    def tyre_gains(self, vbar: np.ndarray, gd: np.ndarray, gains: np.ndarray,
-                   contact_length: float | None = None) -> np.ndarray:
-        """Equivalent gains (B, 2) of the front and rear tyre (``unilateral_tyre``):
-        N = Φ(δ_s / σ_δ), the probability that the linear tyre deflection stays above
-        -δ_s, δ_s = W / k_T the static one; σ_δ² = G_d ∫ |δ(v n)|² (n / n0)^-2 dn over
-        the ISO band (the contact filter applied as in E_k), δ the tyre deflection of
-        the model with the tyres at ``gains`` (B, 2), G_d = ``gd``.  Clipped to
-        ``TYRE_GAIN_MIN`` ... 1; 1 where ``gd`` is not a positive number.
-        ``contact_length``: L of the contact filter [m] (default the configuration's)."""
+    @staticmethod
+    def no_terms(size: int) -> np.ndarray:
+        """The linear model's equivalent terms (B, 4): tyre gains 1, no extra damping."""
+        return np.tile([1.0, 1.0, 0.0, 0.0], (size, 1))
+
+    def equivalent_terms(self, vbar: np.ndarray, gd: np.ndarray, terms: np.ndarray,
+                         contact_length: float | None = None) -> np.ndarray:
+        """Equivalent linear terms (B, 4) of the buffers: front and rear tyre gains [-]
+        (``unilateral_tyre``, else 1) and extra damping of the front and rear
+        suspension [N s/m] (``friction_front`` / ``friction_rear``, else 0), from the
+        model with the current ``terms`` (B, 4) and the road level G_d = ``gd``.
+
+        Tyre: N = Φ(δ_s / σ_δ), the probability that the linear tyre deflection stays
+        above -δ_s, δ_s = W / k_T the static one.  Friction: c = sqrt(2 / π) F_c / σ_v,
+        the expected slope of F_c sign(v) for a zero-mean Gaussian deflection rate v.
+        σ² = G_d ∫ |x(v n)|² (n / n0)^-2 dn over the ISO band (the contact filter
+        applied as in E_k), x the tyre deflection or the suspension's deflection rate.
+        Gains clipped to ``TYRE_GAIN_MIN`` ... 1, damping to ``FRICTION_DAMPING_MAX``;
+        the linear terms where ``gd`` is not a positive number.  ``contact_length``: L
+        of the contact filter [m] (default the configuration's)."""
         ok = np.isfinite(gd) & (gd > 0)
-        out = np.ones((vbar.size, 2))
+        out = self.no_terms(vbar.size)
         if not ok.any():
             return out
         v = vbar[ok]
-        H = self.model.tyre_gain_response(v[:, None] * self.tyre_n[None, :], v, gains[ok, 0], gains[ok, 1])
+        t = terms[ok]
+        uni, fric = self.cfg.unilateral_tyre, bool(np.any(self.friction > 0))
+        names = ("z_ft", "z_rr") * uni + ("s_ft", "s_rr") * fric
+        H = self.model.tyre_gain_response(v[:, None] * self.tyre_n[None, :], v, t[:, 0], t[:, 1], t[:, 2], t[:, 3],
+                                          outputs=names)
         w = self.tyre_w[None, :]
         L = self.cfg.contact_length if contact_length is None else contact_length
         if L > 0 and self.cfg.contact_filter:
             w = w * np.sinc(self.tyre_n * L)[None, :] ** 2
-        d_front = 1.0 - H[:, 4]  # the front road minus the wheel
-        d_rear = self.tyre_delay[None, :] - H[:, 5]
-        var = np.stack([(np.abs(d_front) ** 2 * w).sum(1), (np.abs(d_rear) ** 2 * w).sum(1)], axis=1) * gd[ok, None]
-        out[ok] = np.clip(ndtr(self.tyre_static[None, :] / np.sqrt(var)), TYRE_GAIN_MIN, 1.0)
+        g = gd[ok, None]
+        if uni:
+            d_front = 1.0 - H[:, 0]  # the front road minus the wheel
+            d_rear = self.tyre_delay[None, :] - H[:, 1]
+            var = np.stack([(np.abs(d_front) ** 2 * w).sum(1), (np.abs(d_rear) ** 2 * w).sum(1)], axis=1) * g
+            out[ok, :2] = np.clip(ndtr(self.tyre_static[None, :] / np.sqrt(var)), TYRE_GAIN_MIN, 1.0)
+        if fric:
+            s_front, s_rear = H[:, -2], H[:, -1]  # the suspensions' deflections
+            om2 = (2 * np.pi * v[:, None] * self.tyre_n[None, :]) ** 2  # ω² of the deflection rate
+            var = np.stack([(np.abs(s_front) ** 2 * om2 * w).sum(1), (np.abs(s_rear) ** 2 * om2 * w).sum(1)],
+                           axis=1) * g
+            with np.errstate(divide="ignore"):
+                c = np.sqrt(2.0 / np.pi) * self.friction[None, :] / np.sqrt(var)
+            out[ok, 2:] = np.minimum(c, FRICTION_DAMPING_MAX)
         return out
 
-    def tyre_ratio(self, vbar: np.ndarray, gains: np.ndarray, H2: np.ndarray) -> np.ndarray:
-        """|H_N(f_k, v̄)|² / |H(f_k, v̄)|² (B, S, nf) of each sensor: the model with its
-        tyres at ``gains`` (B, 2) over the model's own (``H2`` from :meth:`h2`); 1 for
-        a buffer with both gains 1 and where |H|² is 0."""
+    def next_terms(self, vbar: np.ndarray, gd: np.ndarray, terms: np.ndarray,
+                   contact_length: float | None = None) -> np.ndarray:
+        """One update of the equivalent terms in the estimate's iteration:
+        :meth:`equivalent_terms`, the friction damping relaxed to the geometric mean of
+        the previous and the new value (where the previous is > 0).  Without it a
+        buffer can cycle between two dampings: more damping, a smoother reading, a
+        larger road level, less damping (twin, all effects: one buffer at 10 m/s
+        between 62 and 177 N s/m, which made the fit's likelihood jump by 70 at one
+        force); with it the cycle closes on the fixed point."""
+        new = self.equivalent_terms(vbar, gd, terms, contact_length)
+        prev = terms[:, 2:]
+        new[:, 2:] = np.where(prev > 0, np.sqrt(prev * new[:, 2:]), new[:, 2:])
+        return new
+
+    def equivalent_ratio(self, vbar: np.ndarray, terms: np.ndarray, H2: np.ndarray) -> np.ndarray:
+        """|H_N(f_k, v̄)|² / |H(f_k, v̄)|² (B, S, nf) of each sensor: the model with the
+        equivalent ``terms`` (B, 4) of :meth:`equivalent_terms` over the model's own
+        (``H2`` from :meth:`h2`); 1 for a buffer with the linear terms and where |H|² is 0."""
         ratio = np.ones(H2.shape)
-        part = (gains < 1.0).any(1)
+        part = (terms[:, :2] < 1.0).any(1) | (terms[:, 2:] > 0.0).any(1)
         if part.any():
-            H = self.model.tyre_gain_response(self.f, vbar[part], gains[part, 0], gains[part, 1])[:, self._rows]
+            t = terms[part]
+            H = self.model.tyre_gain_response(self.f, vbar[part], t[:, 0], t[:, 1], t[:, 2], t[:, 3],
+                                              outputs=self._outs)
             h = H2[part]
             with np.errstate(divide="ignore", invalid="ignore"):
                 ratio[part] = np.where(h > 0, (H.real ** 2 + H.imag ** 2) / h, 1.0)
@@ -1152,16 +1252,15 @@ class _Core:
         return (X.real**2 + X.imag**2) * self.scale
 
     def contact_nll(self, vbar: np.ndarray, resp: np.ndarray, lengths: np.ndarray, reference: float,
-                    cutoffs: np.ndarray = np.zeros(1), unilateral: bool = False) -> np.ndarray:
+                    cutoffs: np.ndarray = np.zeros(1), equivalent: bool = False) -> np.ndarray:
         """Whittle negative log-likelihood summed over B buffers (every sensor taking
         part) for each contact length of ``lengths`` [m] and each deflection sensor
         cutoff of ``cutoffs`` [Hz] (0: none), shape (lengths, cutoffs), on the bins with
-        n ``reference`` <= ``contact_cut`` (:func:`fit_contact_length`).  ``unilateral``:
-        with the equivalent tyre of ``unilateral_tyre`` (set in this core's
-        configuration), its gains iterated with each buffer's road level as the
-        estimator does."""
-        if unilateral and not self.cfg.unilateral_tyre:
-            raise ValueError("contact_nll: unilateral needs a core configured with unilateral_tyre=True")
+        n ``reference`` <= ``contact_cut`` (:func:`fit_contact_length`).  ``equivalent``:
+        with the equivalent terms of this core's ``unilateral_tyre`` and friction,
+        iterated with each buffer's road level as the estimator does."""
+        if equivalent and not self.equivalent:
+            raise ValueError("contact_nll: equivalent needs a core configured with unilateral_tyre or friction")
         cfg = self.cfg
         P = self.periodogram(resp)
         H2 = self.h2(vbar)
@@ -1182,13 +1281,13 @@ class _Core:
                 Ek = Ec * (np.sinc(n * L) ** 2)[:, None, :]
                 Ez = np.where(sel, Ek, 1.0)
                 G = np.where(sel, P / Ez, 0.0).sum((1, 2)) / np.maximum(K, 1)
-                if unilateral:
-                    gains = np.ones((vbar.size, 2))
+                if equivalent:
+                    terms = self.no_terms(vbar.size)
                     k_eff = K / self.bin_count_factor / P.shape[1]
                     for _ in range(cfg.tyre_iterations):
                         gd = np.where(K > 0, G / self._gamma_median(k_eff), np.nan)  # as the estimator's
-                        gains = self.tyre_gains(vbar, gd, gains, contact_length=float(L))
-                        Ez = np.where(sel, Ek * self.tyre_ratio(vbar, gains, H2), 1.0)
+                        terms = self.next_terms(vbar, gd, terms, contact_length=float(L))
+                        Ez = np.where(sel, Ek * self.equivalent_ratio(vbar, terms, H2), 1.0)
                         G = np.where(sel, P / Ez, 0.0).sum((1, 2)) / np.maximum(K, 1)
                 with np.errstate(divide="ignore"):
                     nll = np.log(Ez).sum((1, 2)) + K * np.log(np.where(G > 0, G, 1.0)) + K
@@ -1513,6 +1612,16 @@ class ContactFit:
     tyre_nll : float
         Least negative log-likelihood with the unilateral tyre minus that with the
         linear one [-] (< 0: the unilateral fits better; 0 when not fitted).
+    friction_front, friction_rear : float
+        Fitted seal friction of the front and rear suspension [N] (for
+        ``ProfileParams.friction_front`` / ``friction_rear``; 0 when none fits better
+        or the fit was not asked for).
+    friction_grid : tuple of float
+        Candidate front friction forces [N] (the rear's is ``FRICTION_REAR_SHARE``
+        times it).
+    friction_nll : tuple of float
+        Negative log-likelihood of each candidate at its best contact length, relative
+        to the best [-].
     """
 
     contact_length: float
@@ -1526,6 +1635,10 @@ class ContactFit:
     cutoff_nll: tuple = (0.0,)
     unilateral_tyre: bool = False
     tyre_nll: float = 0.0
+    friction_front: float = 0.0
+    friction_rear: float = 0.0
+    friction_grid: tuple = (0.0,)
+    friction_nll: tuple = (0.0,)
 
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)
@@ -1539,6 +1652,22 @@ CONTACT_GRID: tuple = tuple(round(0.02 * i, 2) for i in range(16))
 #: :func:`fit_contact_length` [Hz]: none (0), then 10 ... 80 Hz in quarter octaves (a
 #: cutoff above the estimator's ``f_max_hz`` of 40 Hz hardly differs from none).
 CUTOFF_GRID: tuple = (0.0,) + tuple(round(10.0 * 2 ** (i / 4), 1) for i in range(13))
+
+#: Default candidates of the front suspension's seal friction for
+#: :func:`fit_contact_length` (``friction=True``) [N]: none (0), then 10 ... 160 N in
+#: half octaves (fork seals and bushings of a pair of legs: some tens of N).
+FRICTION_GRID: tuple = (0.0,) + tuple(round(10.0 * 2 ** (i / 2), 1) for i in range(9))
+
+#: The rear suspension's seal friction at the wheel as a share of the front's [-]: one
+#: damper seal and the linkage's bearings, seen through the linkage's motion ratio,
+#: against two fork legs' seals and bushings (an assumption, not fitted: the two
+#: sensors see both ends, so one scale is what a ride tells reliably).
+FRICTION_REAR_SHARE: float = 0.5
+
+#: :func:`fit_contact_length` with ``friction``: most rounds of the force's profile at
+#: the contact length and the length's profile at the force (coordinate descent; it
+#: stops once neither moves).
+FRICTION_ROUNDS: int = 3
 
 #: :func:`fit_contact_length` uses the buffers whose mean periodogram over
 #: f_max / 2 ... f_max is at least this many times the sensor's noise floor
@@ -1561,7 +1690,8 @@ def _parabola_min(x: np.ndarray, y: np.ndarray) -> float:
 
 
 def fit_contact_length(logs, params: ProfileParams | None = None, model: FullVehicleModel | None = None,
-                       grid=CONTACT_GRID, reference: float = 0.2, cutoffs=CUTOFF_GRID, tyre: bool = False) -> ContactFit:
+                       grid=CONTACT_GRID, reference: float = 0.2, cutoffs=CUTOFF_GRID, tyre: bool = False,
+                       friction=None) -> ContactFit:
     """Fit the tyre's effective contact length L from rides (beyond the paper; issue 9
     part 3, "adapting to the real vehicle"): the L whose contact filter |sinc(n L)|²
     makes the spectra of every buffer most likely under the estimator's model.
@@ -1619,6 +1749,16 @@ def fit_contact_length(logs, params: ProfileParams | None = None, model: FullVeh
         contact length (``ContactFit.unilateral_tyre``, ``tyre_nll``).  Opt-in: the
         choice helps the twin's lift-off world but not all effects together (module
         docstring, Unilateral tyre).
+    friction : sequence of float, optional
+        Also fit the seal friction (``ProfileParams.friction_front``, the rear
+        ``FRICTION_REAR_SHARE`` times it) on these candidate front forces [N]
+        (``FRICTION_GRID`` is the usual choice; default None: the friction of
+        ``params``, not fitted).  By turns (coordinate descent, at most
+        ``FRICTION_ROUNDS``): the force's likelihood profile at the best contact length,
+        then the length's profile at the best force, until neither moves; the force is
+        refined by a parabola in log2 F through the best candidate and its neighbours
+        (when they are > 0), ``ContactFit.friction_nll`` is the last force profile.  After
+        the tyre's choice (``tyre``), with that tyre.
     reference : float
         Length [m] that sets the bins (above).  More bins (a shorter reference) see
         more of the filter but also more of what the linear model misses; 0.2 m was
@@ -1645,7 +1785,7 @@ def fit_contact_length(logs, params: ProfileParams | None = None, model: FullVeh
     model = model or FullVehicleModel()
     defl = tuple(s for s in cfg.sensors if SENSOR_OUTPUTS[s].startswith("s_"))
     core = _core_for(dataclasses.replace(cfg, contact_length=0.0, sensor_cutoff_hz=0.0, bounds=False,
-                                         sensors=defl or cfg.sensors), model)
+                                         sensors=defl or cfg.sensors, unilateral_tyre=False), model)
     cfg = core.cfg
     n = core.n
     kept_v, kept_r = [], []
@@ -1684,10 +1824,10 @@ def fit_contact_length(logs, params: ProfileParams | None = None, model: FullVeh
                              f"{FIT_SNR:g} times the sensors' noise floor (ride over rougher roads)")
         return vbar[keep], resp[keep]
 
-    def nll(c: _Core, v: np.ndarray, r: np.ndarray, cuts: np.ndarray, unilateral: bool = False) -> np.ndarray:
-        out = np.zeros((g.size, cuts.size))
+    def nll(c: _Core, v: np.ndarray, r: np.ndarray, cuts: np.ndarray, lengths: np.ndarray = g) -> np.ndarray:
+        out = np.zeros((lengths.size, cuts.size))
         for i0 in range(0, v.size, 512):  # in slices: bounded memory for long rides
-            out += c.contact_nll(v[i0:i0 + 512], r[i0:i0 + 512], g, reference, cuts, unilateral)
+            out += c.contact_nll(v[i0:i0 + 512], r[i0:i0 + 512], lengths, reference, cuts, c.equivalent)
         return out
 
     # stage 1, the cutoff (when not given): every candidate on the same bins, to f_max
@@ -1710,10 +1850,38 @@ def fit_contact_length(logs, params: ProfileParams | None = None, model: FullVeh
     unilateral, tyre_nll = False, 0.0
     if tyre:  # stage 3, the tyre: the unilateral tyre's profile over the same bins
         core3 = _core_for(dataclasses.replace(core2.cfg, unilateral_tyre=True), model)
-        total_u = nll(core3, v_fit, r_fit, np.array([cut]), unilateral=True)[:, 0]
+        total_u = nll(core3, v_fit, r_fit, np.array([cut]))[:, 0]
         tyre_nll = float(total_u.min() - total.min())
         if tyre_nll < 0:
             unilateral, total = True, total_u
+    fr_front, fr_rear = core2.cfg.friction_front, core2.cfg.friction_rear
+    fr_grid, fr_rel = (float(fr_front),), np.zeros(1)
+    if friction is not None:  # stage 4, the seal friction, by turns with the contact length
+        fg = np.asarray(friction, dtype=float)
+        if fg.ndim != 1 or fg.size < 1 or not np.all(np.isfinite(fg)) or np.any(fg < 0) or np.any(np.diff(fg) <= 0):
+            raise ValueError(f"fit_contact_length: friction must hold increasing forces >= 0 N, got {friction!r}")
+
+        def core_f(F: float) -> _Core:
+            return _core_for(dataclasses.replace(core2.cfg, unilateral_tyre=unilateral, friction_front=float(F),
+                                                 friction_rear=float(F) * FRICTION_REAR_SHARE), model)
+
+        cut_a = np.array([cut])
+        li, fbest = int(np.argmin(total)), -1
+        for _ in range(FRICTION_ROUNDS):
+            # the force's profile at the current contact length, then the length's at that force
+            prof = np.array([nll(core_f(F), v_fit, r_fit, cut_a, g[li:li + 1])[0, 0] for F in fg])
+            if int(np.argmin(prof)) == fbest:
+                break
+            fbest = int(np.argmin(prof))
+            total = nll(core_f(fg[fbest]), v_fit, r_fit, cut_a)[:, 0]
+            if int(np.argmin(total)) == li:
+                break
+            li = int(np.argmin(total))
+        fr_rel, fr_grid = prof - prof.min(), tuple(float(x) for x in fg)
+        fr_front = float(fg[fbest])
+        if 0 < fbest < fg.size - 1 and fg[fbest - 1] > 0:
+            fr_front = float(2 ** _parabola_min(np.log2(fg[fbest - 1:fbest + 2]), prof[fbest - 1:fbest + 2]))
+        fr_rear = fr_front * FRICTION_REAR_SHARE
     i = int(np.argmin(total))
     best = float(g[i])
     if 0 < i < g.size - 1:  # parabola through the minimum and its neighbours
@@ -1722,7 +1890,8 @@ def fit_contact_length(logs, params: ProfileParams | None = None, model: FullVeh
     within = g[rel <= 1.92 * core.bin_count_factor]  # chi2(1) 95 %, correlated bins count less
     return ContactFit(best, tuple(float(v) for v in g), tuple(float(v) for v in rel),
                       (float(within.min()), float(within.max())), used, bool(i == g.size - 1),
-                      cut, tuple(float(v) for v in fc), tuple(float(v) for v in cut_rel), unilateral, tyre_nll)
+                      cut, tuple(float(v) for v in fc), tuple(float(v) for v in cut_rel), unilateral, tyre_nll,
+                      float(fr_front), float(fr_rear), fr_grid, tuple(float(v) for v in fr_rel))
 
 def sensor_filter_h2(f: np.ndarray, cutoff_hz: float) -> np.ndarray:
     """|H_s(f)|² of a sensor's anti-alias low-pass (``ProfileParams.sensor_cutoff_hz``):

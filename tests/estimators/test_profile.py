@@ -41,7 +41,8 @@ HOLD_OPTIONS = ({}, {"contact_length": 0.15}, {"contact_length": 0.15, "contact_
                 {"validity": VALIDITY_CHECKS, "kurtosis_max": 3.3, "limit_margin": 0.06},  # some buffers rejected
                 {"sensors": ("acc_body", "pitch_rate"), "validity": VALIDITY_CHECKS, "free_fall_margin": 0.7},
                 {"sensors": ("acc_body", "pitch_rate"), "line_mask": True, "line_ratio": 3.0},
-                {"unilateral_tyre": True, "contact_length": 0.15, "tyre_iterations": 2})
+                {"unilateral_tyre": True, "contact_length": 0.15, "tyre_iterations": 2},
+                {"friction_front": 40.0, "friction_rear": 20.0, "unilateral_tyre": True, "tyre_iterations": 2})
 
 
 @settings(max_examples=25, deadline=None)
@@ -625,7 +626,7 @@ def test_tyre_gains_equal_the_integral_written_out():
     vp = MODEL.params
     static = np.array([(vp.m_s * vp.b / vp.p + vp.m_ft) * G_N, (vp.m_s * (vp.p - vp.b) / vp.p + vp.m_rr) * G_N]) / vp.k_T
     v, gd = np.array([5.0, 12.0, 30.0]), np.array([2e-3, 3e-4, 8e-6])
-    got = core.tyre_gains(v, gd, np.ones((3, 2)))
+    got = core.equivalent_terms(v, gd, core.no_terms(3))[:, :2]
     n = np.linspace(iso8608.BAND_MIN, iso8608.BAND_MAX, 40001)
     for i in range(3):
         H = MODEL.frequency_response(v[i] * n, v[i])
@@ -635,7 +636,7 @@ def test_tyre_gains_equal_the_integral_written_out():
         var = np.trapezoid(np.abs(d) ** 2 * g[None, :], n, axis=1)
         np.testing.assert_allclose(got[i], np.clip(ndtr(static / np.sqrt(var)), 0.05, 1.0), rtol=2e-3)
     assert np.all(np.diff(got[:, 0]) > 0)  # rougher (here: slower, rougher) roads unload the tyre more
-    assert np.array_equal(core.tyre_gains(v, np.array([np.nan, 0.0, -1.0]), np.ones((3, 2))), np.ones((3, 2)))
+    assert np.array_equal(core.equivalent_terms(v, np.array([np.nan, 0.0, -1.0]), core.no_terms(3)), core.no_terms(3))
 
 
 def test_unilateral_tyre_only_acts_where_the_tyre_would_pull():
@@ -676,6 +677,63 @@ def test_unilateral_tyre_holds_in_the_twin_with_lift_off():
     lin = fit_contact_length(ride("F", 7.4, 60.0, seed=334), ProfileParams(variant="ml"), MODEL, cutoffs=(0.0,),
                              tyre=True)
     assert not lin.unilateral_tyre and lin.tyre_nll > 0, lin
+
+
+# ------------------------------------------------------------------- seal friction
+def test_friction_damping_equals_the_integral_written_out():
+    """c = sqrt(2 / pi) F_c / sigma_v: sigma_v^2 = G_d int |2 pi v n s(v n)|^2 (n / n0)^-2 dn
+    over the ISO band, s the suspension deflection of the model with the current extra
+    damping (here given, 250 / 120 N s/m), on a fine linear grid with that model's own
+    frequency response."""
+    import dataclasses
+    core = _Core(ProfileParams(variant="ml", friction_front=40.0, friction_rear=20.0), MODEL)
+    v, gd = np.array([6.0, 15.0, 40.0]), np.array([1e-3, 1e-4, 2e-6])
+    terms = np.tile([1.0, 1.0, 250.0, 120.0], (3, 1))
+    got = core.equivalent_terms(v, gd, terms)
+    np.testing.assert_array_equal(got[:, :2], 1.0)  # no unilateral tyre: the tyre gains stay 1
+    more = FullVehicleModel(dataclasses.replace(MODEL.params, c_ft=MODEL.params.c_ft + 250.0,
+                                                c_rr=MODEL.params.c_rr + 120.0))
+    n = np.linspace(iso8608.BAND_MIN, iso8608.BAND_MAX, 40001)
+    for i in range(3):
+        H = more.frequency_response(v[i] * n, v[i])
+        rate2 = np.abs(2j * np.pi * v[i] * n * H[:2]) ** 2
+        var = np.trapezoid(rate2 * gd[i] * (n / iso8608.N0) ** -2.0, n, axis=1)
+        np.testing.assert_allclose(got[i, 2:], np.sqrt(2 / np.pi) * np.array([40.0, 20.0]) / np.sqrt(var), rtol=2e-3)
+    assert np.all(np.diff(got[:, 2]) > 0)  # smoother roads (here: faster, smoother): less motion, more damping
+
+
+def test_friction_holds_in_the_twin_with_seal_friction():
+    """The reality twin with seal friction only (40 N front, 20 N rear), a B road at
+    25 m/s, the IMU: the model without friction reads the road rougher by more than
+    0.4 in log2 G_d (a class is 2; the stuck fork passes more of the road to the body),
+    the friction given to the estimator takes at least 0.2 of it away; a friction fit on the ride finds the
+    twin's force within the grid's neighbours and one on a linear-world ride none."""
+    from roadclass.estimators.profile import fit_contact_length
+    from roadclass.models.road import build_track
+    from roadclass.models.twin.params import TwinParams
+    from roadclass.models.twin.simulate import simulate_twin
+    v = 25.0
+    road = build_track([("B", v * 60.0 + 30.0)], seed=335)
+    sig = simulate_twin(None, road, constant_speed(v, 60.0), TwinParams.with_effects("friction"), seed=0).signals()
+    true = iso8608.gd_n0("B")
+    bias = {F: np.nanmean(np.log2(classify_log(sig, variant="ml", sensors=("acc_body", "pitch_rate"), friction_front=F,
+                                               friction_rear=F / 2).columns["gd_n0"] / true)) for F in (0.0, 40.0)}
+    assert bias[0.0] > 0.4 and bias[40.0] < bias[0.0] - 0.2, bias
+    kw = dict(grid=(0.0, 0.05, 0.1), cutoffs=(0.0,), friction=(0.0, 20.0, 40.0, 80.0))
+    short = {k: a[:3000] for k, a in sig.items()}
+    fit = fit_contact_length(short, ProfileParams(variant="ml"), MODEL, **kw)
+    assert 20.0 < fit.friction_front < 80.0 and fit.friction_rear == fit.friction_front / 2, fit
+    lin = fit_contact_length(ride("B", v, 30.0, seed=336), ProfileParams(variant="ml"), MODEL, **kw)
+    assert lin.friction_front == 0.0 and lin.friction_nll[0] == 0.0 and min(lin.friction_nll[1:]) > 0, lin
+    with pytest.raises(ValueError, match="friction"):
+        fit_contact_length(short, ProfileParams(variant="ml"), MODEL, **{**kw, "friction": (20.0, 10.0)})
+
+
+@pytest.mark.parametrize("bad", [{"friction_front": -1.0}, {"friction_rear": float("nan")}, {"friction_front": True},
+                                 {"friction_rear": 5000.0}, {"friction_front": "40"}])
+def test_friction_options_are_checked(bad):
+    with pytest.raises(ValueError, match=next(iter(bad))):
+        ProfileParams(variant="ml", **bad)
 
 
 @pytest.mark.parametrize("bad", [{"unilateral_tyre": 1}, {"tyre_iterations": 0}, {"tyre_iterations": True},
