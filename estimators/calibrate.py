@@ -104,7 +104,7 @@ import numpy as np
 
 from roadclass.models.checks import positive_fields
 from roadclass.models.constants import G_N
-from roadclass.estimators.profile import ContactFit, ProfileParams, fit_contact_length, hold_options
+from roadclass.estimators.profile import FRICTION_GRID, ContactFit, ProfileParams, fit_contact_length, hold_options
 from roadclass.models.vehicle import FullVehicleModel, VehicleParams
 
 __all__ = ["SpringSpec", "CalibrationOptions", "CalibrationResult", "calibrate", "fit_contact", "catalogue_nominal",
@@ -206,9 +206,14 @@ class CalibrationOptions:
     fit_tyre : bool
         Also choose the profile estimator's tyre model by the likelihood, the linear
         tyre or the unilateral one that cannot pull (``fit_contact_length(tyre=True)``,
-        ``ProfileParams.unilateral_tyre``; default False: the linear tyre).  On the
-        twin it helps where lift-off is the only nonlinearity and costs accuracy with
-        every effect together (``estimators.profile``, Unilateral tyre).
+        ``ProfileParams.unilateral_tyre``; default True; False: the linear tyre).
+    fit_friction : bool
+        Also fit the seal friction of the suspensions for the profile estimator
+        (``fit_contact_length(friction=FRICTION_GRID)``, ``ProfileParams.friction_front``
+        / ``friction_rear``; default True; False: none, the paper's model).  With both
+        fits the twin's lift-off and all-effects worlds hold together
+        (``estimators.profile``, Seal friction); a fit that finds nothing leaves the
+        linear model as it was.
     """
 
     absolute_travel: bool = True
@@ -222,10 +227,11 @@ class CalibrationOptions:
     payload_height: float = 0.3
     contact: bool = True
     sensor_cutoff_hz: float | None = None
-    fit_tyre: bool = False
+    fit_tyre: bool = True
+    fit_friction: bool = True
 
     def __post_init__(self):
-        for name in ("absolute_travel", "extrapolate", "contact", "fit_tyre"):
+        for name in ("absolute_travel", "extrapolate", "contact", "fit_tyre", "fit_friction"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"CalibrationOptions.{name}: must be true or false, got {getattr(self, name)!r}")
         if self.sensor_cutoff_hz is not None:
@@ -341,7 +347,10 @@ class CalibrationResult:
                 + (" (given)" if self.options.sensor_cutoff_hz is not None else " (fitted)")
                 + "; tyre: " + ("unilateral (cannot pull)" if self.contact.unilateral_tyre else "linear (the paper's)")
                 + (f", fitted (NLL unilateral - linear {self.contact.tyre_nll:+.0f})" if self.options.fit_tyre
-                   else "")]))
+                   else "")
+                + "; seal friction: " + (f"{self.contact.friction_front:.0f} N front, {self.contact.friction_rear:.0f} N "
+                                         f"rear" if self.contact.friction_front > 0 else "none")
+                + (" (fitted)" if self.options.fit_friction else "")]))
 
     def to_toml(self) -> str:
         """The fitted vehicle as TOML: a ``[vehicle]`` table (``VehicleParams.from_toml``
@@ -349,7 +358,8 @@ class CalibrationResult:
         ``[springs.rear]``: the fitted static travel as the sag, where the rate is the
         fitted k -- what :func:`load_nominal` needs to calibrate from this file again)
         the profile estimator's fitted settings (``[estimator]``: ``contact_length``
-        [m], ``sensor_cutoff_hz`` [Hz] and ``unilateral_tyre``, which ``roadclass
+        [m], ``sensor_cutoff_hz`` [Hz], ``unilateral_tyre``, ``friction_front`` and
+        ``friction_rear`` [N], which ``roadclass
         analyze --vehicle`` reads) and the fit's diagnostics
         (``[calibration]``, informative)."""
         lines = ["# Vehicle fitted by roadclass calibrate (estimators.calibrate): the nominal vehicle",
@@ -363,7 +373,9 @@ class CalibrationResult:
         if self.contact is not None:
             lines += ["", "[estimator]", f"contact_length = {_toml_value(self.contact.contact_length)}",
                       f"sensor_cutoff_hz = {_toml_value(self.contact.sensor_cutoff_hz)}",
-                      f"unilateral_tyre = {'true' if self.contact.unilateral_tyre else 'false'}"]
+                      f"unilateral_tyre = {'true' if self.contact.unilateral_tyre else 'false'}",
+                      f"friction_front = {_toml_value(self.contact.friction_front)}",
+                      f"friction_rear = {_toml_value(self.contact.friction_rear)}"]
         lines += ["", "[calibration]"]
         d = self.to_dict()
         for k in ("payload_mass_kg", "payload_mass_se_kg", "payload_x_from_rear_m", "payload_x_se_m",
@@ -542,17 +554,20 @@ def _buffers(signals: Mapping, opts: CalibrationOptions, sags: tuple):
 
 
 def fit_contact(logs, vehicle: VehicleParams, *, absolute_travel: bool, buffer_s: float = 1.0,
-                fs: float = 100.0, sensor_cutoff_hz: float | None = None, tyre: bool = False) -> ContactFit | None:
+                fs: float = 100.0, sensor_cutoff_hz: float | None = None, tyre: bool = False,
+                friction: bool = False) -> ContactFit | None:
     """The tyre's effective contact length and the deflection sensors' low-pass for the
     profile estimator of ``vehicle``
     (``estimators.profile.fit_contact_length`` on the spring deflections with the
     ``"ml"`` variant, every validity check and the line mask, as ``roadclass analyze``
-    runs it), with the tyre model when ``tyre``; None when no buffer of ``logs`` (one
-    signal mapping or several) passes the checks."""
+    runs it), with the tyre model when ``tyre`` and the seal friction when ``friction``
+    (on ``FRICTION_GRID``); None when no buffer of ``logs`` (one signal mapping or
+    several) passes the checks."""
     hold = {**hold_options(vehicle, absolute_travel=absolute_travel), "contact_length": 0.0}
     cfg = ProfileParams(buffer_s=buffer_s, fs=fs, variant="ml", sensors=("defl_front", "defl_rear"), **hold)
     try:
         return fit_contact_length(logs, cfg, FullVehicleModel(vehicle), tyre=tyre,
+                                  friction=FRICTION_GRID if friction else None,
                                   **({} if sensor_cutoff_hz is None else {"cutoffs": (float(sensor_cutoff_hz),)}))
     except ValueError:  # no buffer passes the estimator's checks: no contact length to fit
         return None
@@ -661,7 +676,8 @@ def calibrate(signals: Mapping[str, np.ndarray], nominal: VehicleParams | None =
         raise ValueError(f"calibrate: the fitted vehicle is implausible (payload {mass:+.1f} kg at "
                          f"{xp:.2f} m ahead of the rear axle): {exc}") from None
     contact = (fit_contact(signals, vehicle, absolute_travel=opts.absolute_travel, buffer_s=opts.buffer_s, fs=opts.fs,
-                           sensor_cutoff_hz=opts.sensor_cutoff_hz, tyre=opts.fit_tyre) if opts.contact else None)
+                           sensor_cutoff_hz=opts.sensor_cutoff_hz, tyre=opts.fit_tyre,
+                           friction=opts.fit_friction) if opts.contact else None)
     return CalibrationResult(vehicle=vehicle, nominal=nominal, springs=dict(springs), static_travel=st,
                              static_travel_se=st_se, vibration_shift=shift, load_change=dW, load_change_se=dW_se,
                              payload_mass=mass, payload_mass_se=mass_se, payload_x_from_rear=xp, payload_x_se=xp_se,

@@ -232,7 +232,8 @@ def profile_params(ctx: Context) -> ProfileParams:
     lower bounds, the tyre's contact filter, the line mask; travel convention told
     from the signals), ``options.contact_length`` [m] replacing the vehicle's static
     contact length, ``options.sensor_cutoff_hz`` [Hz] the travel sensors' low-pass and
-    ``options.unilateral_tyre`` the tyre model when given (fitted ones: ``roadclass
+    ``options.unilateral_tyre`` the tyre model and ``options.friction_front`` /
+    ``friction_rear`` [N] the seal friction when given (fitted ones: ``roadclass
     calibrate``)."""
     o = ctx.options
     sensors = tuple(c for c in ctx.channels if c != "speed")
@@ -245,7 +246,7 @@ def profile_params(ctx: Context) -> ProfileParams:
     extra = {}
     if getattr(o, "hold", False):
         extra = hold_options(ctx.vehicle, absolute_travel="auto")
-        for k in ("contact_length", "sensor_cutoff_hz"):  # fitted by roadclass calibrate, or given
+        for k in ("contact_length", "sensor_cutoff_hz", "friction_front", "friction_rear"):  # fitted, or given
             if getattr(o, k, None) is not None:
                 extra[k] = float(getattr(o, k))
         if getattr(o, "unilateral_tyre", None) is not None:
@@ -322,7 +323,8 @@ def _profile_describe(ctx: Context) -> dict:
     if getattr(ctx.options, "hold", False):
         d["hold"] = {"validity": list(p.validity), "contact_length_m": p.contact_length, "line_mask": p.line_mask,
                      "absolute_travel": p.absolute_travel, "bounds": p.bounds, "limit_share": p.limit_share,
-                     "sensor_cutoff_hz": p.sensor_cutoff_hz, "unilateral_tyre": p.unilateral_tyre}
+                     "sensor_cutoff_hz": p.sensor_cutoff_hz, "unilateral_tyre": p.unilateral_tyre,
+                     "friction_front_n": p.friction_front, "friction_rear_n": p.friction_rear}
     return d
 
 

@@ -557,11 +557,13 @@ def _knowledge_tables(rob: dict) -> list:
     if cal:
         out.append(Para("Calibration per world (tuning seed " +
                         ", ".join(sorted({str(v["seed"]) for v in cal.values()})) + ": the payload from its ramp "
-                        "ride, the contact length and the tyre model from its ramp and constant-speed rides; "
-                        "U = the unilateral tyre, a tyre that cannot pull): " + "; ".join(
+                        "ride, the contact length, the tyre model and the seal friction from its ramp and "
+                        "constant-speed rides; U = the unilateral tyre, a tyre that cannot pull; F = the front "
+                        "seal friction fitted, the rear's half of it): " + "; ".join(
                             f"{w}: payload {v['payload_kg']:+.1f} kg, contact length "
                             + ("–" if v["contact_length_m"] is None else f"{1e3 * v['contact_length_m']:.0f} mm")
                             + (" U" if v.get("unilateral_tyre") else "")
+                            + (f" F {v['friction_front_n']:.0f} N" if v.get("friction_front_n") else "")
                             for w, v in cal.items()) + ".", "note"))
     for ss in rob["sensor_sets"]:
         sname = ss["name"]

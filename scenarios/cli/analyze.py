@@ -38,6 +38,9 @@ def add_arguments(parser) -> None:
                    help="tyre model of the profile estimator for the real-bike options: linear (the paper's, it can "
                         "pull) or unilateral (it cannot; default: the vehicle TOML's from roadclass calibrate, else "
                         "linear)")
+    a.add_argument("--friction", type=float, nargs=2, metavar=("FRONT", "REAR"), default=None,
+                   help="seal friction of the front and rear suspension for the real-bike options [N] (default: the "
+                        "vehicle TOML's from roadclass calibrate, else none)")
     a.add_argument("--slope-source", default="auto", dest="slope_source",
                    help="slope for the hilliness: channel (the log's slope), kalman (filter on accel_x) or "
                         "auto (default: channel if the log has one)")
@@ -79,8 +82,11 @@ def run(args) -> int:
         contact = args.contact_length / 1000.0 if args.contact_length is not None else fitted.get("contact_length")
         cutoff = args.sensor_cutoff if args.sensor_cutoff is not None else fitted.get("sensor_cutoff_hz")
         tyre = (args.tyre == "unilateral") if args.tyre is not None else fitted.get("unilateral_tyre")
+        fr_f, fr_r = (args.friction if args.friction is not None
+                      else (fitted.get("friction_front"), fitted.get("friction_rear")))
         opts = AnalyzeOptions(variant=args.variant, hold=args.hold, profile_sensors=args.profile_sensors,
                               contact_length=contact, sensor_cutoff_hz=cutoff, unilateral_tyre=tyre,
+                              friction_front=fr_f, friction_rear=fr_r,
                               buffer_s=args.buffer_s, chunk_s=args.chunk_s,
                               timestamps=not args.no_timestamps, slope_source=args.slope_source)
         prof = analyze_log(args.log, vehicle=vehicle, channel_map=_channel_map_arg(args.map), options=opts,

@@ -9,6 +9,8 @@ sag, travel and spring progression) or a vehicle TOML file; a file without
 """
 from __future__ import annotations
 
+import argparse
+
 __all__ = ["add_arguments", "run"]
 
 
@@ -32,9 +34,12 @@ def add_arguments(parser) -> None:
     a.add_argument("--sensor-cutoff", type=float, dest="sensor_cutoff", metavar="HZ",
                    help="-3 dB frequency of the travel sensors' anti-alias filter from their spec [Hz] (0: none; "
                         "default: fitted with the tyre contact length)")
-    a.add_argument("--fit-tyre", action="store_true", dest="fit_tyre",
-                   help="also choose the profile estimator's tyre model by the likelihood: linear (the paper's) or "
-                        "unilateral (cannot pull); default: linear")
+    a.add_argument("--fit-tyre", action=argparse.BooleanOptionalAction, default=True, dest="fit_tyre",
+                   help="choose the profile estimator's tyre model by the likelihood: linear (the paper's) or "
+                        "unilateral (cannot pull); default: fitted (--no-fit-tyre: linear)")
+    a.add_argument("--fit-friction", action=argparse.BooleanOptionalAction, default=True, dest="fit_friction",
+                   help="fit the seal friction of the suspensions for the profile estimator [N] (default: fitted; "
+                        "--no-fit-friction: none)")
     a.add_argument("--map", action="append", metavar="CANONICAL=RAW[UNIT]",
                    help="channel map entry (repeatable), e.g. defl_front=ForkPos[mm]; or one TOML file")
     a.add_argument("--dbc", help="DBC file decoding a log of raw CAN frames (BLF, ASC, MF4 bus logging)")
@@ -62,7 +67,7 @@ def run(args) -> int:
     signals = read_log(log, channel_map=cmap, dbc=args.dbc)
     result = calibrate(signals, nominal, springs, absolute_travel=not args.relative,
                        payload_height=args.payload_height, sensor_cutoff_hz=args.sensor_cutoff,
-                       fit_tyre=args.fit_tyre)
+                       fit_tyre=args.fit_tyre, fit_friction=args.fit_friction)
     print(result.summary())
     print(f"wrote {result.write_toml(out)}")
     return 0

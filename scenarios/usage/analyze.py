@@ -132,8 +132,8 @@ class AnalyzeOptions:
         (default) -- the spring deflections when the log has any, else the IMU
         (``acc_body``, ``pitch_rate``); ``"all"`` -- every one the log has.  In the
         reality twin's all-effects world (held-out seeds, calibrated) the deflections
-        alone were right for 97.3 % of the classified buffers, deflections + IMU for
-        87.4 % (``"ml"``; 96.5 % ``"robust"``): the IMU adds what is not the road
+        alone were right for 97.9 % of the classified buffers, deflections + IMU for
+        91.1 % (``"ml"``; 97.0 % ``"robust"``): the IMU adds what is not the road
         (engine, gravity, friction).
     contact_length : float or None
         Tyre contact length for ``hold`` [m]; None (default): the vehicle's static
@@ -147,8 +147,12 @@ class AnalyzeOptions:
         The profile estimator's equivalent tyre of a tyre that cannot pull, for
         ``hold`` (``estimators.profile.ProfileParams.unilateral_tyre``); None
         (default): off (the paper's tyre), or the vehicle TOML's from ``roadclass
-        calibrate`` (with ``--fit-tyre`` it switches it on where it fits the ride
-        better).
+        calibrate`` (which switches it on where it fits the ride better).
+    friction_front, friction_rear : float or None
+        Seal friction of the front and rear suspension for ``hold`` [N]
+        (``estimators.profile.ProfileParams.friction_front`` / ``friction_rear``);
+        None (default): none (0), or the vehicle TOML's from ``roadclass calibrate``
+        (which fits them).
     buffer_s : float
         Buffer length Delta t_buf [s] of the profile estimator.
     fs : float
@@ -169,6 +173,8 @@ class AnalyzeOptions:
     contact_length: float | None = None
     sensor_cutoff_hz: float | None = None
     unilateral_tyre: bool | None = None
+    friction_front: float | None = None
+    friction_rear: float | None = None
     buffer_s: float = 1.0
     fs: float = 100.0
     chunk_s: float = 60.0
@@ -187,6 +193,9 @@ class AnalyzeOptions:
             positive("AnalyzeOptions.contact_length", self.contact_length, "m", allow_zero=True)
         if self.sensor_cutoff_hz is not None:
             positive("AnalyzeOptions.sensor_cutoff_hz", self.sensor_cutoff_hz, "Hz", allow_zero=True)
+        for name in ("friction_front", "friction_rear"):
+            if getattr(self, name) is not None:
+                positive(f"AnalyzeOptions.{name}", getattr(self, name), "N", allow_zero=True)
         if self.unilateral_tyre is not None and not isinstance(self.unilateral_tyre, bool):
             raise ValueError(f"AnalyzeOptions.unilateral_tyre: must be a bool or None, got {self.unilateral_tyre!r}")
         if self.slope_source not in SLOPE_SOURCES:
@@ -219,9 +228,10 @@ def load_vehicle(path: str | os.PathLike | None) -> VehicleParams:
 
 
 #: Keys of a vehicle TOML's ``[estimator]`` table (``roadclass calibrate`` writes them)
-#: and their units: the fitted tyre contact length, the travel sensors' low-pass; the
-#: tyre model is a switch (``bool``: true or false).
-ESTIMATOR_KEYS: dict = {"contact_length": "m", "sensor_cutoff_hz": "Hz", "unilateral_tyre": bool}
+#: and their units: the fitted tyre contact length, the travel sensors' low-pass, the
+#: seal friction; the tyre model is a switch (``bool``: true or false).
+ESTIMATOR_KEYS: dict = {"contact_length": "m", "sensor_cutoff_hz": "Hz", "unilateral_tyre": bool,
+                        "friction_front": "N", "friction_rear": "N"}
 
 
 def vehicle_estimator_settings(path: str | os.PathLike | None) -> dict:

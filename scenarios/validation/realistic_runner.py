@@ -36,9 +36,10 @@ the world's sensors.  ``"oracle"`` -- the twin's own loaded vehicle (the payload
 exactly; a diagnostic bound, not what a user has).  ``profile_options`` may give
 ``contact_length = "vehicle"``: the tyre contact length of the vehicle the estimator
 uses (``estimators.profile.tyre_contact_length``; a payload lengthens the patch), or
-``contact_length = "fitted"`` (with ``"calibrated"``): the tyre's effective contact length
-fitted on the calibration seed's ramp and constant-speed rides
-(``estimators.calibrate.fit_contact``, as ``roadclass calibrate`` does on its ride).
+``contact_length = "fitted"`` (with ``"calibrated"``): the tyre's effective contact length,
+the tyre model and the seal friction fitted on the calibration seed's ramp and
+constant-speed rides (``estimators.calibrate.fit_contact``, as ``roadclass calibrate``
+does on its ride).
 
 ``profile_options`` may also give ``sensor_cutoff_hz = "world"``: the deflection
 sensors' anti-alias cutoff as the world's potentiometer spec states it
@@ -49,9 +50,10 @@ Measured on the held-out seeds 9101-9102 (calibration ride: tuning seed 9201; ra
 constant tracks pooled; accuracy of the classified buffers / errors of 2+ classes;
 nominal -> hold -> calibrated; the full table is in the README): ``"ml"`` on the
 deflections -- ideal 99.8 -> 98.0 -> 99.6 %, all effects 60.8 % / 29 -> 97.0 % / 0 ->
-97.3 % / 0 (92 % of the distance classified, + 8 % bounded); ``"robust"`` on the IMU --
+97.9 % / 0 (92 % of the distance classified, + 8 % bounded); ``"robust"`` on the IMU --
 ideal 99.7 -> 97.2 -> 99.7 %, payload 83.8 -> 89.6 -> 99.2 %, all effects 61.9 % / 51 ->
-81.5 % / 0 -> 89.3 % / 0.  ``"oracle"`` scored within about 1 point of ``"calibrated"``
+81.5 % / 0 -> 91.4 % / 0 (the calibration with the tyre model and the seal friction
+fitted; with the contact length alone 97.3 % and 89.3 %).  ``"oracle"`` scored within about 1 point of ``"calibrated"``
 (measured before the sensor filter was modelled): the payload is found.
 
 Tracks
@@ -84,7 +86,7 @@ from pathlib import Path
 
 import numpy as np
 
-from roadclass.estimators.calibrate import calibrate, catalogue_nominal, fit_contact
+from roadclass.estimators.calibrate import CalibrationOptions, calibrate, catalogue_nominal, fit_contact
 from roadclass.estimators.profile import SENSOR_OUTPUTS, VARIANTS, ProfileParams, hold_options, tyre_contact_length
 from roadclass.models.constants import G_N
 from roadclass.models import iso8608
@@ -571,8 +573,8 @@ KNOWLEDGE: dict = {
     "nominal": ("nominal bike, each variant's defaults (point contact, no checks)", {}),
     "hold": ("nominal bike + real-bike options (validity checks with lower bounds, the static tyre contact "
              "filter, the travel sensors' filter from their spec, the line mask)", {"profile_options": "hold"}),
-    "calibrated": ("bike and tyre contact length calibrated on a tuning seed's rides (for the travel sensors' "
-                   "filter from their spec) + real-bike options",
+    "calibrated": ("bike, tyre contact length, tyre model and seal friction calibrated on a tuning seed's rides "
+                   "(for the travel sensors' filter from their spec) + real-bike options",
                    {"profile_options": "hold", "contact_length": "fitted", "vehicle_knowledge": "calibrated"}),
 }
 
@@ -602,7 +604,7 @@ def knowledge_run_args(name: str, scn: RealisticScenario) -> dict:
 
 def estimator_vehicle(scn: RealisticScenario, world: str, knowledge: str = "nominal",
                       calibration_seed: int | None = None, workdir: Path | None = None,
-                      scored_seeds=(), fit_tyre: bool = False) -> tuple:
+                      scored_seeds=(), fit_tyre: bool | None = None, fit_friction: bool | None = None) -> tuple:
     """The vehicle the estimator uses in ``world`` (module docstring): (VehicleParams,
     dict of what it is).
 
@@ -624,12 +626,20 @@ def estimator_vehicle(scn: RealisticScenario, world: str, knowledge: str = "nomi
         Seeds of the rides the estimator is scored on besides the scenario's
         ``seeds``; the calibration seed must be none of them (a ride is never both
         fitted and scored).
-    fit_tyre : bool
-        ``"calibrated"``: also choose the profile estimator's tyre model by the
-        likelihood (``estimators.calibrate.fit_contact``; default False, the linear
-        tyre); the dict then says ``unilateral_tyre``, which ``contact_length =
-        "fitted"`` takes with the contact length.
+    fit_tyre : bool or None
+        ``"calibrated"``: choose the profile estimator's tyre model by the likelihood
+        (``estimators.calibrate.fit_contact``; None, default: as ``roadclass
+        calibrate`` does, ``CalibrationOptions.fit_tyre``); the dict says
+        ``unilateral_tyre``, which ``contact_length = "fitted"`` takes with the contact
+        length.
+    fit_friction : bool or None
+        ``"calibrated"``: fit the seal friction (``fit_contact(friction=True)``; None,
+        default: ``CalibrationOptions.fit_friction``); the dict says ``friction_front``
+        / ``friction_rear`` [N], which ``contact_length = "fitted"`` takes as well.
     """
+    dflt = CalibrationOptions()
+    fit_tyre = dflt.fit_tyre if fit_tyre is None else fit_tyre
+    fit_friction = dflt.fit_friction if fit_friction is None else fit_friction
     vehicle, base = catalogue(scn)
     if knowledge not in VEHICLE_KNOWLEDGE:
         raise ValueError(f"vehicle_knowledge: unknown {knowledge!r}; valid: {', '.join(VEHICLE_KNOWLEDGE)}")
@@ -650,7 +660,8 @@ def estimator_vehicle(scn: RealisticScenario, world: str, knowledge: str = "nomi
                          f"calibrate on another ride (tuning_seeds: {list(scn.tuning_seeds)})")
     if workdir is None:
         with tempfile.TemporaryDirectory(prefix="roadclass-calibration-") as tmp:
-            return estimator_vehicle(scn, world, knowledge, calibration_seed, Path(tmp), scored_seeds, fit_tyre)
+            return estimator_vehicle(scn, world, knowledge, calibration_seed, Path(tmp), scored_seeds, fit_tyre,
+                                     fit_friction)
     road = profile_runner.profile_track(scn.ramp_scenario(), calibration_seed, vehicle.p)
     (ride, _), = ramp_rides(scn, world, calibration_seed, road, Path(workdir))
     nominal, springs = catalogue_nominal(scn.vehicle)
@@ -662,11 +673,14 @@ def estimator_vehicle(scn: RealisticScenario, world: str, knowledge: str = "nomi
     rides = [ride] + [r for r, _ in constant_rides(scn, world, calibration_seed, constant_roads(scn, calibration_seed),
                                                    Path(workdir))]
     contact = fit_contact([r.signals for r in rides], fit.vehicle, absolute_travel=tp.sensors.absolute_travel,
-                          buffer_s=scn.buffer_s, sensor_cutoff_hz=sensor_cutoff(tp), tyre=fit_tyre)
+                          buffer_s=scn.buffer_s, sensor_cutoff_hz=sensor_cutoff(tp), tyre=fit_tyre,
+                          friction=fit_friction)
     return fit.vehicle, {"vehicle": fit.vehicle.to_dict(), "seed": int(calibration_seed), "fit": fit.to_dict(),
                          "contact": None if contact is None else contact.to_dict(),
                          "contact_length_m": None if contact is None else contact.contact_length,
-                         "unilateral_tyre": False if contact is None else contact.unilateral_tyre}
+                         "unilateral_tyre": False if contact is None else contact.unilateral_tyre,
+                         "friction_front": 0.0 if contact is None else contact.friction_front,
+                         "friction_rear": 0.0 if contact is None else contact.friction_rear}
 
 
 def _linear_sag(v) -> tuple[float, float]:
@@ -697,7 +711,8 @@ def _resolve(config) -> RealisticScenario:
 
 def run(config, seeds=None, out=None, progress=True, *, quick=False, worlds=None,
         profile_options: dict | None = None, vehicle_knowledge: str = "nominal",
-        calibration_seed: int | None = None, calibration_scenario=None, fit_tyre: bool = False) -> RealisticValidation:
+        calibration_seed: int | None = None, calibration_scenario=None, fit_tyre: bool | None = None,
+        fit_friction: bool | None = None) -> RealisticValidation:
     """Run the realistic scenario family.
 
     Parameters
@@ -727,8 +742,9 @@ def run(config, seeds=None, out=None, progress=True, *, quick=False, worlds=None
     calibration_scenario : dict or RealisticScenario, optional
         The scenario whose rides calibrate (default ``config``): a run of a cut-down
         scenario (the report's) still calibrates on the full one's rides.
-    fit_tyre : bool
-        The calibration also chooses the tyre model (:func:`estimator_vehicle`).
+    fit_tyre, fit_friction : bool or None
+        The calibration chooses the tyre model, fits the seal friction
+        (:func:`estimator_vehicle`; None, default: as ``roadclass calibrate`` does).
     """
     t_start = time.perf_counter()
     full = _resolve(config)
@@ -754,7 +770,8 @@ def run(config, seeds=None, out=None, progress=True, *, quick=False, worlds=None
         for world in names:
             # the calibration ride: the full scenario's ramp (seed not a validation seed)
             v_est, info = estimator_vehicle(full if calibration_scenario is None else _resolve(calibration_scenario),
-                                            world, vehicle_knowledge, calibration_seed, Path(tmp), seeds, fit_tyre)
+                                            world, vehicle_knowledge, calibration_seed, Path(tmp), seeds, fit_tyre,
+                                            fit_friction)
             models[world] = FullVehicleModel(v_est)
             if vehicle_knowledge != "nominal":
                 calibration[world] = info
@@ -785,6 +802,8 @@ def run(config, seeds=None, out=None, progress=True, *, quick=False, worlds=None
                                      "and a calibration ride whose buffers pass the checks")
                 opts["contact_length"] = fitted
                 opts["unilateral_tyre"] = bool(calibration[world].get("unilateral_tyre", False))
+                opts["friction_front"] = float(calibration[world].get("friction_front", 0.0))
+                opts["friction_rear"] = float(calibration[world].get("friction_rear", 0.0))
             if opts.get("absolute_travel", False) is False and models[world].params != vehicle:
                 opts.update(_nominal_reference(opts, vehicle, models[world].params))
             for (v, sname), rs in score_rows([r for r, _ in rides], scn, models[world], opts).items():

@@ -640,7 +640,8 @@ def _robustness_part(quick: bool, progress: bool, timing: dict) -> dict:
                         "sample": sample,
                         "calibration": {w: {"seed": c.get("seed"), "payload_kg": (c.get("fit") or {}).get("payload_mass_kg"),
                                             "contact_length_m": c.get("contact_length_m"),
-                                            "unilateral_tyre": bool(c.get("unilateral_tyre", False))}
+                                            "unilateral_tyre": bool(c.get("unilateral_tyre", False)),
+                                            "friction_front_n": float(c.get("friction_front", 0.0))}
                                         for w, c in res.calibration.items()},
                         "rows": [{k: r[k] for k in ("world", "track", "variant", "sensor_set", *ROBUSTNESS_FIELDS)}
                                  for r in res.rows]})

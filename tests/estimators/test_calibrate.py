@@ -135,7 +135,13 @@ def test_toml_round_trip_and_recalibration(all_effects_passenger, tmp_path):
     path = r.write_toml(tmp_path / "vehicle.toml")
     assert VehicleParams.from_toml(path) == r.vehicle
     est = tomllib.loads(path.read_text())["estimator"]
-    assert est["unilateral_tyre"] is False and r.contact.tyre_nll == 0.0  # not fitted unless asked
+    # the tyre model and the seal friction are fitted by default, and the TOML carries them
+    c = r.contact
+    assert est["unilateral_tyre"] is c.unilateral_tyre and c.tyre_nll != 0.0
+    assert (est["friction_front"], est["friction_rear"]) == (c.friction_front, c.friction_rear)
+    assert 10.0 < c.friction_front < 160.0 and c.friction_rear == c.friction_front / 2  # the twin's fork: 40 N
+    off = calibrate(all_effects_passenger, nominal, springs, fit_tyre=False, fit_friction=False).contact
+    assert (off.unilateral_tyre, off.tyre_nll, off.friction_front, off.friction_grid) == (False, 0.0, 0.0, (0.0,))
     v2, s2 = load_nominal(str(path))
     assert v2 == r.vehicle and s2["rear"].sag == pytest.approx(r.static_travel["rear"])
     # calibrating the calibrated vehicle on the same ride finds nothing more to add

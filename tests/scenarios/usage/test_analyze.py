@@ -655,6 +655,25 @@ def test_a_fitted_tyre_model_reaches_the_profile_estimator(ride_files, tmp_path,
     assert rc == 2 and "unilateral_tyre" in err and "true or false" in err
 
 
+def test_a_fitted_friction_reaches_the_profile_estimator(ride_files, tmp_path, capsys):
+    """[estimator] friction_front / friction_rear (roadclass calibrate --fit-friction)
+    reach the profile estimator; --friction overrides them; a negative force is refused
+    naming the file."""
+    log, _ = ride_files
+    short = tmp_path / "short.csv"
+    short.write_text("\n".join(log.read_text().splitlines()[:3002]) + "\n")
+    veh = tmp_path / "bike.toml"
+    veh.write_text("[vehicle]\nm_s = 283.0\n\n[estimator]\nfriction_front = 35.0\nfriction_rear = 17.5\n")
+    for name, extra, want in (("a", [], (35.0, 17.5)), ("b", ["--friction", "0", "0"], (0.0, 0.0))):
+        out = tmp_path / name
+        assert cli_main_quiet(["analyze", short, "--vehicle", veh, "--out", out, "--quiet", *extra]) == 0
+        hold = json.loads((out / "usage_profile.json").read_text())["estimators"]["profile"]["hold"]
+        assert (hold["friction_front_n"], hold["friction_rear_n"]) == want
+    veh.write_text("[vehicle]\nm_s = 283.0\n\n[estimator]\nfriction_front = -3.0\n")
+    rc, _, err = _main(["analyze", short, "--vehicle", veh, "--out", tmp_path / "d", "--quiet"], capsys)
+    assert rc == 2 and "friction_front" in err and str(veh) in err
+
+
 def test_profile_sensors_auto_takes_the_deflections_when_the_log_has_both(tmp_path):
     """A log with deflections and IMU: ``profile_sensors="auto"`` runs the profile
     estimator on the deflections (variant auto -> ml), ``"all"`` on all four; an IMU

@@ -1,8 +1,8 @@
 """Issue 9's targets in the reality twin, on the run of the report's Robustness
 section with the most the estimator knows (its last configuration,
-``realistic_runner.KNOWLEDGE["calibrated"]``: the bike and the tyre contact length
-calibrated on tuning seed 9201, the sensors' filter from their spec, the real-bike
-options): the whole ``realistic`` scenario -- held-out seeds 9101-9102, every effect
+``realistic_runner.KNOWLEDGE["calibrated"]``: the bike, the tyre contact length, the
+tyre model and the seal friction calibrated on tuning seed 9201, the sensors' filter
+from their spec, the real-bike options): the whole ``realistic`` scenario -- held-out seeds 9101-9102, every effect
 alone and all together, the A-H ramp and the constant-speed track pooled -- with the
 variant ``roadclass analyze`` picks for the sensor set (``"ml"`` on the deflections,
 ``"robust"`` on an IMU alone).  Each cell is computed on its own, so these are the
@@ -29,8 +29,8 @@ EFFECTS = realistic_runner.EFFECTS
 #: Targets measured short of the threshold on this run (item -> what was measured), the
 #: deflections with "ml" and the IMU with "robust"; an item is an effect's name,
 #: "ideal" or a key of the all-effects targets.
-SHORT_DEFLECTIONS: dict = {"lift_off": "97.6 %"}
-SHORT_IMU: dict = {"friction": "92.4 %", "all_accuracy": "89.3 %"}
+SHORT_DEFLECTIONS: dict = {}
+SHORT_IMU: dict = {}
 
 
 @pytest.fixture(scope="module")
