@@ -1,5 +1,5 @@
 """Road profile estimator speed: batch and streaming classification as multiples of
-real time, and one seed of the paper scenario end to end (generate, simulate,
+real time (also with the equivalent terms of a calibrated bike), and one seed of the paper scenario end to end (generate, simulate,
 estimate, score) against the issue's 2 s budget."""
 from __future__ import annotations
 
@@ -21,6 +21,14 @@ def run():
         t = best(lambda: classify_log(sig, variant=v))
         rows.append({"name": f"profile batch, variant {v!r} (800 s log, 1 s buffers)", "ratio": duration / t,
                      "goal": 1e5, "fast_s": t, "reference_s": duration, "note": "ratio = real time / run time"})
+    # what a calibrated bike runs (roadclass calibrate fits the tyre model and the seal
+    # friction): the equivalent linear terms iterated per buffer
+    eq = dict(variant="ml", unilateral_tyre=True, friction_front=40.0, friction_rear=20.0)
+    classify_log(sig, **eq)
+    t = best(lambda: classify_log(sig, **eq))
+    rows.append({"name": "profile batch, 'ml' with the unilateral tyre and 40 / 20 N seal friction (800 s log)",
+                 "ratio": duration / t, "goal": 1e3, "fast_s": t, "reference_s": duration,
+                 "note": "ratio = real time / run time; 5 updates of the equivalent terms per buffer"})
     for chunk_s in (1.0, 10.0):
         n = int(chunk_s * 100)
 

@@ -1128,9 +1128,9 @@ class _Core:
             om2 = (2 * np.pi * v[:, None] * self.tyre_n[None, :]) ** 2  # ω² of the deflection rate
             var = np.stack([(np.abs(s_front) ** 2 * om2 * w).sum(1), (np.abs(s_rear) ** 2 * om2 * w).sum(1)],
                            axis=1) * g
-            with np.errstate(divide="ignore"):
+            with np.errstate(divide="ignore", invalid="ignore"):
                 c = np.sqrt(2.0 / np.pi) * self.friction[None, :] / np.sqrt(var)
-            out[ok, 2:] = np.minimum(c, FRICTION_DAMPING_MAX)
+            out[ok, 2:] = np.where(self.friction[None, :] > 0, np.minimum(c, FRICTION_DAMPING_MAX), 0.0)
         return out
 
     def next_terms(self, vbar: np.ndarray, gd: np.ndarray, terms: np.ndarray,
