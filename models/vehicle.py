@@ -513,6 +513,20 @@ class FullVehicleModel:
         f = np.broadcast_to(f, (v.size, f.shape[-1])) if f.ndim == 1 else f
         if f.shape[0] != v.size or np.any(~np.isfinite(f)) or np.any(f < 0):
             raise ValueError("f_hz: finite frequencies >= 0 [Hz], (F,) or (B, F)")
+        # in blocks of rows: numpy computes an operation on a temporary larger than
+        # 256 KiB in place, which swaps the operands of a complex product and, with
+        # fused multiply-adds, its last bit -- a case would then depend on how many
+        # others it is solved with (the estimator's streaming and batch runs must agree)
+        rows = max(1, _RESPONSE_BLOCK // max(f.shape[1], 1))
+        if v.size > rows:
+            return np.concatenate([self._gain_block(f[i:i + rows], v[i:i + rows], gf[i:i + rows], gr[i:i + rows],
+                                                    extra[0][i:i + rows], extra[1][i:i + rows], names)
+                                   for i in range(0, v.size, rows)])
+        return self._gain_block(f, v, gf, gr, extra[0], extra[1], names)
+
+    def _gain_block(self, f, v, gf, gr, df, dr, names) -> np.ndarray:
+        """:meth:`tyre_gain_response` of one block of cases (inputs checked)."""
+        extra = (df, dr)
         p = self.params
         a, b = p.p - p.b, p.b
         w = 2 * np.pi * f  # (B, F)
@@ -547,6 +561,12 @@ class FullVehicleModel:
     def transfer_stack(self, f_hz, speeds, outputs=("s_ft", "s_rr")) -> "TransferStack":
         """Precomputed |H(f, v)|² over a speed grid (Sec. 5.4); see :class:`TransferStack`."""
         return TransferStack.from_model(self, f_hz, speeds, outputs)
+
+
+#: Frequency points per block of :meth:`FullVehicleModel.tyre_gain_response` (8192
+#: complex values: 128 KiB per array, below numpy's 256 KiB threshold for computing on
+#: temporaries in place).
+_RESPONSE_BLOCK: int = 8192
 
 
 def _check_speed(speed) -> float:

@@ -58,6 +58,19 @@ def test_streaming_equals_batch(log_c15, cuts, variant, buffer_s, opts):
     assert as_dicts(est.results) == as_dicts(batch)
 
 
+@pytest.mark.parametrize("opts", [{"unilateral_tyre": True, "contact_length": 0.15, "tyre_iterations": 2},
+                                  {"unilateral_tyre": True, "friction_front": 40.0, "friction_rear": 20.0}])
+def test_streaming_equals_batch_with_the_equivalent_terms(log_c15, opts):
+    """The case Hypothesis found: 240 buffers of 0.25 s at once against 18 and then the
+    rest -- the equivalent terms' solves must not depend on how many buffers share them."""
+    batch = classify_log(log_c15, buffer_s=0.25, variant="ml", **opts)
+    est = ProfileEstimator(buffer_s=0.25, variant="ml", **opts)
+    est.update({k: v[:450] for k, v in log_c15.items()})
+    est.update({k: v[450:] for k, v in log_c15.items()})
+    est.finish()
+    assert as_dicts(est.results) == as_dicts(batch)
+
+
 def test_ring_buffer_memory_is_fixed(log_c15):
     est = ProfileEstimator(buffer_s=1.0)
     ring = est._ring

@@ -307,6 +307,20 @@ def test_tyre_gain_response_extra_damping_is_the_model_with_more_damping():
                                .frequency_response(f, 6.0), rtol=0, atol=1e-10 * np.abs(H[0]).max())
 
 
+def test_tyre_gain_response_of_a_case_does_not_depend_on_the_others():
+    """Bit for bit the same response for a case solved alone or among 240 (numpy's
+    in-place work on large temporaries must not reach the last bit)."""
+    m = FullVehicleModel()
+    n = np.geomspace(0.011, 2.83, 81)
+    v = np.linspace(5.0, 40.0, 240)
+    g = np.linspace(0.2, 1.0, 240)
+    H = m.tyre_gain_response(v[:, None] * n[None, :], v, g, g[::-1], 300 * g, 100 * g)
+    for i in (0, 17, 239):
+        one = m.tyre_gain_response(v[i] * n[None, :], v[i:i + 1], g[i:i + 1], g[::-1][i:i + 1], 300 * g[i:i + 1],
+                                   100 * g[i:i + 1])
+        assert np.array_equal(one[0], H[i])
+
+
 @pytest.mark.parametrize("bad", [dict(speed=[0.0]), dict(gain_front=[0.0]), dict(gain_rear=[1.0, 1.0]),
                                  dict(damping_front=[-1.0]), dict(damping_rear=[np.nan]), dict(damping_front=[1.0, 2.0]),
                                  dict(outputs=("s_ft", "z_body")), dict(outputs=())])
