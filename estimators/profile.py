@@ -796,7 +796,10 @@ class _Core:
             # bins beyond sensor_cut f_c are left out (as beyond contact_cut)
             self.f_usable &= ~(self._bound_sensor[:, None] & (self.f[None, :] > config.sensor_cut * fc))
         self.friction = np.array([config.friction_front, config.friction_rear], dtype=float)
-        self.equivalent = bool(self.opts["expected"] and (config.unilateral_tyre or np.any(self.friction > 0)))
+        self._friction = bool(np.any(self.friction > 0))
+        self.equivalent = bool(self.opts["expected"] and (config.unilateral_tyre or self._friction))
+        # the model outputs the equivalent terms integrate: the wheels (tyre), the suspensions (friction)
+        self._equiv_outputs = ("z_ft", "z_rr") * config.unilateral_tyre + ("s_ft", "s_rr") * self._friction
         if self.equivalent:
             # the equivalent linear tyre and friction damping (unilateral_tyre,
             # friction_front / _rear): the model, the rows of the sensors' outputs, the
@@ -1109,10 +1112,9 @@ class _Core:
             return out
         v = vbar[ok]
         t = terms[ok]
-        uni, fric = self.cfg.unilateral_tyre, bool(np.any(self.friction > 0))
-        names = ("z_ft", "z_rr") * uni + ("s_ft", "s_rr") * fric
+        uni, fric = self.cfg.unilateral_tyre, self._friction
         H = self.model.tyre_gain_response(v[:, None] * self.tyre_n[None, :], v, t[:, 0], t[:, 1], t[:, 2], t[:, 3],
-                                          outputs=names)
+                                          outputs=self._equiv_outputs)
         w = self.tyre_w[None, :]
         L = self.cfg.contact_length if contact_length is None else contact_length
         if L > 0 and self.cfg.contact_filter:
