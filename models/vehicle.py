@@ -526,27 +526,25 @@ class FullVehicleModel:
 
     def _gain_block(self, f, v, gf, gr, df, dr, names) -> np.ndarray:
         """:meth:`tyre_gain_response` of one block of cases (inputs checked)."""
-        extra = (df, dr)
         p = self.params
         a, b = p.p - p.b, p.b
         w = 2 * np.pi * f  # (B, F)
         jw = 1j * w
         # the system's pattern (Eqs. 16-19): each wheel couples to the body only, so the
         # wheels are eliminated and the body's 2x2 system solved in closed form
-        zf = p.k_ft + jw * (p.c_ft + extra[0][:, None])  # front suspension's dynamic stiffness
-        zr = p.k_rr + jw * (p.c_rr + extra[1][:, None])
+        zf = p.k_ft + jw * (p.c_ft + df[:, None])  # front suspension's dynamic stiffness
+        zr = p.k_rr + jw * (p.c_rr + dr[:, None])
         tf = gf[:, None] * p.k_T + jw * p.c_T  # the tyres' (k_T scaled by the gain)
         tr = gr[:, None] * p.k_T + jw * p.c_T
         w2 = w ** 2
         zw_f = zf + tf - w2 * p.m_ft  # the wheels' diagonal terms
         zw_r = zr + tr - w2 * p.m_rr
-        r_f = tf  # the road's force on each wheel per unit of road
-        r_r = tr * np.exp(-jw * p.p / v[:, None])  # the rear road, delayed by p / v
+        r_r = tr * np.exp(-jw * p.p / v[:, None])  # the rear road's force on its wheel, delayed by p / v
         uf, ur = zf / zw_f, zr / zw_r
         a00 = zf + zr - w2 * p.m_s - zf * uf - zr * ur
         a01 = zf * a - zr * b - a * zf * uf + b * zr * ur
         a11 = zf * a ** 2 + zr * b ** 2 - w2 * p.J_s - a ** 2 * zf * uf - b ** 2 * zr * ur
-        gf_, gr_ = r_f / zw_f, r_r / zw_r  # the wheels' motion with the body held
+        gf_, gr_ = tf / zw_f, r_r / zw_r  # the wheels' motion with the body held (tf: the front road's force)
         b0 = zf * gf_ + zr * gr_
         b1 = a * zf * gf_ - b * zr * gr_
         det = a00 * a11 - a01 ** 2
